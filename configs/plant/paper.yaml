@@ -1,0 +1,24 @@
+# Placeholder: the spec starting values; replaced by seat-env calibrate.
+m_frame: 33.7
+k_spring: 1950.0
+x_stop: 0.0121
+k_stop: 234000.0
+c_stop: 300.0
+f_coulomb: 37.9
+v_friction: 0.01
+c_friction: 130.0
+u_min: 0.0
+u_max: 7.9
+g_sky: 163.0
+c: 1000.0
+f0: 0.0
+delta: 400.0
+beta: 300.0
+gamma: 100.0
+a1: 40.0
+a0: 900.0
+b2: -1.0
+b1: 20.0
+b0: 60.0
+t_mr: 0.01
+k_mr: 0.42

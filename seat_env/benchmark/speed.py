@@ -1,0 +1,151 @@
+"""``seat-env bench speed``: speed figures against references measured in the same run.
+
+Machines are shared and noisy, so every ratio is taken round by round (ours,
+then the reference, then ours...) and the median of the rounds is reported.
+"""
+
+from __future__ import annotations
+
+import statistics
+import subprocess
+import sys
+import time
+from typing import Callable
+
+import numpy as np
+
+
+def _rate(fn: Callable[[], int], window_s: float) -> float:
+    """Units per second of ``fn`` (which returns how many units it did) over ``window_s``."""
+    done = 0
+    t0 = time.perf_counter()
+    while True:
+        done += fn()
+        el = time.perf_counter() - t0
+        if el >= window_s:
+            return done / el
+
+
+def _env_stepper(env, action, chunk: int = 200) -> Callable[[], int]:
+    env.reset(seed=0)
+
+    def run() -> int:
+        for _ in range(chunk):
+            _, _, term, trunc, _ = env.step(action)
+            if term or trunc:
+                env.reset()
+        return chunk
+
+    return run
+
+
+def env_step_rates(rounds: int, window_s: float) -> dict:
+    import gymnasium as gym
+
+    import seat_env  # noqa: F401  (registers the env)
+
+    seat = gym.make("SeatSuspension-v0")
+    pend = gym.make("Pendulum-v1")
+    out = {}
+    for label, wrap in (("raw", lambda e: e.unwrapped), ("make", lambda e: e)):
+        s_run = _env_stepper(wrap(seat), np.array([2.0], dtype=np.float32))
+        p_run = _env_stepper(wrap(pend), np.array([0.5], dtype=np.float32))
+        s_run(), p_run()
+        seat_r, pend_r = [], []
+        for _ in range(rounds):
+            seat_r.append(_rate(s_run, window_s))
+            pend_r.append(_rate(p_run, window_s))
+        ratios = [a / b for a, b in zip(seat_r, pend_r)]
+        out[label] = {"seat_steps_per_s": statistics.median(seat_r),
+                      "pendulum_steps_per_s": statistics.median(pend_r),
+                      "ratio": statistics.median(ratios), "ratio_min": min(ratios), "ratio_max": max(ratios)}
+    return out
+
+
+def kernel_rate(window_s: float) -> float:
+    """Bare-kernel RK4 plant steps per second (one plant, one core)."""
+    from ..params import load_params
+    from ..plant import kernel as K
+
+    P = K.pack(load_params("paper"), 55.0)
+    S = K.new_state(P, 1e-3)
+    n = 200_000
+
+    def run() -> int:
+        S[:] = 0.0
+        S[K.S_V] = 0.05
+        K.rk4_steps(S, P, 0.3, 2.0, 5e-4, n)
+        return n
+
+    run()
+    return _rate(run, window_s)
+
+
+def replay_time(repeats: int) -> dict:
+    """Time to replay a 60 s run at 1 kHz (open loop, recorded u), after warm-up."""
+    from ..excitation import white_noise
+    from ..params import load_params
+    from ..simulate import Controller, replay, simulate
+
+    params = load_params("paper")
+    run = simulate(params, 55.0, white_noise(1.36, 60.0, 1000.0, seed=3), Controller("skyhook"))
+    replay(params, run)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        replay(params, run)
+        times.append(time.perf_counter() - t0)
+    return {"median_ms": 1e3 * statistics.median(times), "best_ms": 1e3 * min(times)}
+
+
+_FIRST_STEP = r"""
+import sys, time
+t0 = time.perf_counter()
+import seat_env
+torch_loaded = "torch" in sys.modules
+import gymnasium as gym
+env = gym.make("SeatSuspension-v0")
+env.reset(seed=0)
+env.step(env.action_space.sample())
+print(time.perf_counter() - t0, int(torch_loaded), int("torch" in sys.modules))
+"""
+
+
+def first_step_time() -> dict:
+    """Import plus first step in a fresh process (numba cache warm: run once before)."""
+    subprocess.run([sys.executable, "-c", _FIRST_STEP], check=True, capture_output=True)
+    t0 = time.perf_counter()
+    res = subprocess.run([sys.executable, "-c", _FIRST_STEP], check=True, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    inner, torch_import, torch_after = res.stdout.split()
+    return {"import_first_step_s": float(inner), "process_wall_s": wall,
+            "torch_imported_by_seat_env": bool(int(torch_import)),
+            "torch_imported_after_first_step": bool(int(torch_after))}
+
+
+def run_speed(quick: bool = False) -> dict:
+    window = 0.3 if quick else 1.0
+    rounds = 3 if quick else 5
+    result = {"env_step": env_step_rates(rounds, window), "kernel_plant_steps_per_s": kernel_rate(window),
+              "replay_60s_1khz": replay_time(5 if quick else 20), "first_step": first_step_time()}
+    return result
+
+
+def format_speed(r: dict) -> str:
+    lines = []
+    for label in ("raw", "make"):
+        e = r["env_step"][label]
+        lines.append(f"env.step ({'unwrapped' if label == 'raw' else 'gymnasium.make wrappers'}): "
+                     f"SeatSuspension-v0 {e['seat_steps_per_s']:,.0f}/s, Pendulum-v1 "
+                     f"{e['pendulum_steps_per_s']:,.0f}/s, ratio {e['ratio']:.2f}x "
+                     f"(rounds {e['ratio_min']:.2f}-{e['ratio_max']:.2f}; goal >= 4x)")
+    k = r["kernel_plant_steps_per_s"]
+    lines.append(f"bare kernel: {k:,.0f} RK4 plant steps/s ({1e9 / k:.0f} ns per step)")
+    rp = r["replay_60s_1khz"]
+    lines.append(f"replay of a 60 s run at 1 kHz: {rp['median_ms']:.1f} ms median, {rp['best_ms']:.1f} ms best "
+                 f"(goal < 10 ms)")
+    fs = r["first_step"]
+    lines.append(f"import + first step, fresh process: {fs['import_first_step_s']:.2f} s "
+                 f"(process wall {fs['process_wall_s']:.2f} s; goal < 3 s); torch imported by seat_env: "
+                 f"{'yes' if fs['torch_imported_by_seat_env'] else 'no'}")
+    return "\n".join(lines)

@@ -1,0 +1,403 @@
+"""``seat-env``: the command line. Thin: parse, call the library, print.
+
+Bad input ends with one line on stderr (``seat-env: error: ...``) and exit code 2;
+nothing is written then.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+from typing import Any, Sequence
+
+from .errors import InputError, SeatEnvError
+
+
+# ----------------------------------------------------------------------------- helpers
+
+def _floats(text: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not vals:
+        raise argparse.ArgumentTypeError("expected at least one number")
+    return vals
+
+
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not v > 0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return v
+
+
+def _non_negative(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not v >= 0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return v
+
+
+def _finite(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if v != v or v in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return v
+
+
+def _seeds(text: str) -> list[int]:
+    out: list[int] = []
+    try:
+        for part in text.split(","):
+            part = part.strip()
+            if "-" in part[1:]:
+                a, b = part.split("-", 1)
+                out.extend(range(int(a), int(b) + 1))
+            elif part:
+                out.append(int(part))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seeds like 1,2,5-9, got {text!r}") from None
+    if not out:
+        raise argparse.ArgumentTypeError("expected at least one seed")
+    return out
+
+
+def write_json(path: str | os.PathLike, data: Any) -> None:
+    """Write JSON atomically (a temporary file renamed into place)."""
+    p = Path(path)
+    if p.parent and not p.parent.exists():
+        p.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=p.parent or ".", prefix=f".{p.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(data, fh, indent=2)
+            fh.write("\n")
+        os.replace(tmp, p)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _check_writable_dir(path: str, what: str) -> Path:
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{path}: {what} exists and is not a folder")
+    return p
+
+
+def _check_json_target(path: str | None) -> None:
+    if path is None:
+        return
+    p = Path(path)
+    if p.exists() and p.is_dir():
+        raise InputError(f"{path}: --json names a folder, not a file")
+    parent = p.parent if str(p.parent) else Path(".")
+    if parent.exists() and not parent.is_dir():
+        raise InputError(f"{path}: parent {parent} is not a folder")
+
+
+def _effects(items: Sequence[str] | None) -> dict[str, dict[str, float]]:
+    from .plant.effects import parse_effect_spec
+
+    effects: dict[str, dict[str, float]] = {}
+    for item in items or []:
+        name, values = parse_effect_spec(item)
+        if name in effects:
+            raise InputError(f"--effect {name!r} given twice")
+        effects[name] = values
+    return effects
+
+
+def _plant(name: str, effects: dict | None = None):
+    from .params import load_params
+    from .plant.effects import apply_effects
+
+    return apply_effects(load_params(name), effects)
+
+
+# ----------------------------------------------------------------------------- commands
+
+def cmd_simulate(a: argparse.Namespace) -> int:
+    from .excitation import white_noise
+    from .runs import write_run
+    from .simulate import Controller, Setup, simulate
+
+    effects = _effects(a.effect)
+    params = _plant(a.plant, effects)
+    out = _check_writable_dir(a.out, "--out")
+    if a.controller == "constant":
+        ctrl = Controller("constant", u=params.u_min if a.u is None else a.u)
+    else:
+        if a.u is not None:
+            raise InputError("--u applies to --controller constant only")
+        ctrl = Controller("skyhook", g_sky=a.g_sky)
+    exc = white_noise(a.rms, a.duration, a.fs, seed=a.seed)
+    name = a.name or f"{a.controller}-{a.load:g}kg-{a.rms:g}ms2-s{a.seed}"
+    notes = f"seat-env simulate, plant {a.plant}" + (f", effects {json.dumps(effects)}" if effects else "")
+    run = simulate(params, a.load, exc, ctrl, Setup(fs=a.fs, control_hz=a.control_hz), name=name, notes=notes)
+    run.meta["excitation"].update({"kind": "white-noise", "band_hz": [0.5, 10.0], "seed": a.seed})
+    stem = write_run(run, out)
+    from .metrics import criteria
+
+    c = criteria(run.a_base, run.a_seat, run.x_rel, run.fs)
+    print(f"{stem}.csv: {run.t.size} samples at {run.fs:g} Hz, TFE {c.tfe:.3f}, s_tx {c.s_tx_mm:.1f} mm")
+    return 0
+
+
+def cmd_replay(a: argparse.Namespace) -> int:
+    from .runs import read_run, run_stem, write_run
+    from .simulate import replay
+
+    params = _plant(a.plant, _effects(a.effect))
+    out = _check_writable_dir(a.out, "--out")
+    run = read_run(a.run)
+    src = run_stem(Path(a.run).resolve())
+    if out.resolve() == src.parent:
+        raise InputError(f"{a.out}: --out is the run's own folder; the replay would overwrite {run.name}.csv")
+    model = replay(params, run)
+    stem = write_run(model, out)
+    from .metrics import criteria
+
+    cm = criteria(run.a_base, run.a_seat, run.x_rel, run.fs)
+    cs = criteria(model.a_base, model.a_seat, model.x_rel, model.fs)
+    print(f"{stem}.csv: model TFE {cs.tfe:.3f} s_tx {cs.s_tx_mm:.1f} mm "
+          f"(measured TFE {cm.tfe:.3f} s_tx {cm.s_tx_mm:.1f} mm)")
+    return 0
+
+
+def cmd_benchmark(a: argparse.Namespace) -> int:
+    _check_json_target(a.json)
+    if a.which == "paper":
+        from .benchmark.paper import BENCH_DURATION_S, BENCH_SEEDS, format_table, run_paper_benchmark
+
+        result = run_paper_benchmark(a.plant, a.passive, a.seeds or BENCH_SEEDS,
+                                     a.duration or BENCH_DURATION_S)
+        print(format_table(result))
+    else:
+        from .benchmark.controllers import format_front, run_controller_benchmark
+
+        if a.plot:
+            _check_json_target(a.plot)
+        result = run_controller_benchmark(policy=a.policy, plant=a.plant, seeds=a.seeds,
+                                          duration_s=a.duration, plot=a.plot)
+        print(format_front(result))
+    if a.json:
+        write_json(a.json, result)
+    return 0
+
+
+def cmd_evaluate(a: argparse.Namespace) -> int:
+    from agents.base import load_agent
+    from agents.evaluate import evaluate
+
+    _check_json_target(a.json)
+    effects = _effects(a.effect)
+    model = _plant(a.plant)
+    if a.agent != "constant" and a.u is not None:
+        raise InputError("--u applies to --agent constant only")
+    if a.agent not in ("skyhook", "guard") and a.g_sky is not None:
+        raise InputError("--g-sky applies to --agent skyhook or guard only")
+    agent = load_agent(a.agent, model, u=a.u, g_sky=a.g_sky, x_guard=a.x_guard)
+    rows = evaluate(agent, a.load, a.rms, a.duration, a.seed, plant=model, effects=effects)
+    result = {"agent": agent.describe(), "load_kg": a.load, "duration_s": a.duration, "seed": a.seed,
+              "plant": a.plant, "effects": effects, "rows": rows}
+    for r in rows:
+        print(f"rms {r['rms_ms2']:.2f} m/s^2: TFE {r['tfe']:.3f}  s_tx {r['s_tx_mm']:.1f} mm  "
+              f"mean reward {r['mean_reward']:.4f}")
+    if a.json:
+        write_json(a.json, result)
+    return 0
+
+
+def cmd_bench(a: argparse.Namespace) -> int:
+    from .benchmark.speed import format_speed, run_speed
+
+    _check_json_target(a.json)
+    result = run_speed(quick=a.quick)
+    print(format_speed(result))
+    if a.json:
+        write_json(a.json, result)
+    return 0
+
+
+def cmd_calibrate(a: argparse.Namespace) -> int:
+    from . import calibrate
+
+    if a.out:
+        _check_json_target(a.out)
+    start = a.start or ("paper" if a.target == "paper" else "passive")
+
+    def progress(n: int, best: float) -> None:
+        if n % 20 == 0:
+            print(f"  {n} evaluations, best cost {best:.3f}", file=sys.stderr, flush=True)
+
+    report = calibrate.run(a.target, start, a.out, a.seeds or calibrate.CAL_SEEDS, a.duration, a.maxiter,
+                           progress)
+    for r, tfe, stx in zip(report["results"], report["paper"]["tfe"], report["paper"]["s_tx_mm"]):
+        print(f"rms {r['rms_ms2']:.2f}: TFE {r['tfe']:.3f} (paper {tfe:.3f})  s_tx {r['s_tx_mm']:.1f} mm "
+              f"(paper {stx:.1f})")
+    print("fitted: " + ", ".join(f"{k}={v:.6g}" for k, v in report["params"].items()))
+    if a.out:
+        print(f"written to {a.out}")
+    return 0
+
+
+def cmd_demo(a: argparse.Namespace) -> int:
+    from .benchmark.paper import format_table, run_paper_benchmark
+    from .excitation import white_noise
+    from .metrics import criteria
+    from .params import load_params
+    from .runs import write_run
+    from .simulate import Controller, simulate
+
+    out = _check_writable_dir(a.out, "--out")
+    params = load_params("paper")
+    print("1. Simulating 60 s of the paper's seat (55 kg, sky-hook, 1.36 m/s^2) ...")
+    run = simulate(params, 55.0, white_noise(1.36, 60.0, 1000.0, seed=7), Controller("skyhook"),
+                   name="demo-skyhook-55kg")
+    stem = write_run(run, out)
+    c = criteria(run.a_base, run.a_seat, run.x_rel, run.fs)
+    print(f"   wrote {stem}.csv/.json: TFE {c.tfe:.3f}, s_tx {c.s_tx_mm:.1f} mm")
+    print("2. The paper benchmark (Tables 2 and 3) ...")
+    result = run_paper_benchmark()
+    print(format_table(result))
+    write_json(out / "benchmark-paper.json", result)
+    print(f"   wrote {out / 'benchmark-paper.json'}")
+    return 0
+
+
+# ----------------------------------------------------------------------------- parser
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="seat-env", description="Semi-active MR-damper seat suspension: "
+                                 "simulate, replay, benchmark, evaluate, train, diagnose.")
+    from . import __version__
+
+    ap.add_argument("--version", action="version", version=f"seat-env {__version__}")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser("simulate", help="write a measured run of the model",
+                       description="Simulate the model closed loop and write NAME.csv + NAME.json.")
+    p.add_argument("--plant", default="paper", help="plant preset or YAML (default: paper)")
+    p.add_argument("--load", type=_non_negative, required=True, metavar="KG", help="load on the seat, kg")
+    p.add_argument("--controller", choices=("constant", "skyhook"), required=True)
+    p.add_argument("--u", type=_finite, help="voltage of --controller constant, V (default u_min)")
+    p.add_argument("--g-sky", type=_non_negative, help="sky-hook gain, V s/m (default: the preset's)")
+    p.add_argument("--rms", type=_positive, required=True, help="base RMS acceleration, m/s^2")
+    p.add_argument("--duration", type=_positive, required=True, metavar="S", help="seconds")
+    p.add_argument("--seed", type=int, required=True, help="excitation seed")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for the run")
+    p.add_argument("--name", help="run name (file stem)")
+    p.add_argument("--fs", type=_positive, default=1000.0, help="sample rate, Hz (default 1000)")
+    p.add_argument("--control-hz", type=_positive, help="controller rate, Hz (default: every sample)")
+    p.add_argument("--effect", action="append", metavar="NAME:key=value,...",
+                   help="switch an effect on in the simulated plant (repeatable)")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("replay", help="replay a measured run through the model",
+                       description="Drive the model open loop with a run's a_base and recorded u, from rest; "
+                                   "write the model's run (same stem, same format).")
+    p.add_argument("run", metavar="RUN.csv")
+    p.add_argument("--plant", default="paper")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--effect", action="append", metavar="NAME:key=value,...")
+    p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser("benchmark", help="paper tables or the controller front",
+                       description="paper: the model against Tables 2 and 3. controllers: the TFE-stroke front "
+                                   "of constant voltages, sky-hook gains, stroke guards and a policy.")
+    p.add_argument("which", choices=("paper", "controllers"))
+    p.add_argument("--json", metavar="OUT")
+    p.add_argument("--plant", default="paper")
+    p.add_argument("--passive", default="passive", help="passive preset for table3-passive")
+    p.add_argument("--seeds", type=_seeds, help="excitation seeds, e.g. 101-105")
+    p.add_argument("--duration", type=_positive, help="seconds per run (default 120)")
+    p.add_argument("--policy", help="(controllers) an SB3 policy .zip to compare")
+    p.add_argument("--plot", metavar="OUT.png", help="(controllers) TFE-versus-stroke plot")
+    p.set_defaults(func=cmd_benchmark)
+
+    p = sub.add_parser("evaluate", help="TFE, s_tx and reward of an agent",
+                       description="Evaluate an agent on SeatSuspension-v0 at one load and several intensities.")
+    p.add_argument("--agent", required=True, help="constant | skyhook | guard | PATH.zip (SB3 policy)")
+    p.add_argument("--u", type=_finite, help="voltage of --agent constant, V")
+    p.add_argument("--g-sky", type=_non_negative, help="sky-hook gain, V s/m (default: the preset's)")
+    p.add_argument("--x-guard", type=_positive, help="stroke-guard threshold, m")
+    p.add_argument("--load", type=_non_negative, required=True, metavar="KG")
+    p.add_argument("--rms", type=_floats, required=True, metavar="R1,R2,...")
+    p.add_argument("--duration", type=_positive, required=True, metavar="S")
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--json", metavar="OUT")
+    p.add_argument("--plant", default="paper", help="the model preset the agent and env use")
+    p.add_argument("--effect", action="append", metavar="NAME:key=value,...",
+                   help="evaluate on an augmented plant (the agent still reads the preset)")
+    p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("bench", help="speed benchmarks", description="Speed figures, measured in this process "
+                       "against references measured in the same run.")
+    p.add_argument("which", choices=("speed",))
+    p.add_argument("--quick", action="store_true", help="shorter timing windows")
+    p.add_argument("--json", metavar="OUT")
+    p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("calibrate", help="calibrate a plant preset against the paper",
+                       description="Fit the parameters the paper leaves out (see seat_env/calibrate.py).")
+    p.add_argument("--target", choices=("paper", "passive"), required=True)
+    p.add_argument("--start", help="preset to start from (default: the target's own preset)")
+    p.add_argument("--out", help="YAML to write (default: print only)")
+    p.add_argument("--seeds", type=_seeds, help="calibration seeds (default 11-18)")
+    p.add_argument("--duration", type=_positive, default=120.0)
+    p.add_argument("--maxiter", type=int, default=600, help="objective evaluations")
+    p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("demo", help="simulate a run and print the paper benchmark",
+                       description="The main job: simulate a sky-hook run, run the paper benchmark, print the table.")
+    p.add_argument("--out", default="out/demo", metavar="DIR")
+    p.set_defaults(func=cmd_demo)
+
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            code = args.func(args)
+        except SeatEnvError as exc:
+            _print_warnings(caught)
+            print(f"seat-env: error: {exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("seat-env: interrupted", file=sys.stderr)
+            return 130
+    _print_warnings(caught)
+    return code
+
+
+def _print_warnings(caught) -> None:
+    from .runs import RunWarning
+
+    for w in caught:
+        if issubclass(w.category, RunWarning):
+            print(f"seat-env: warning: {w.message}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,76 @@
+"""Finding and reading the project's YAML configs (``configs/<kind>/<name>.yaml``).
+
+They ship inside the package (``seat_env/configs``) and are read from the
+checkout's ``configs/`` when running from source.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from .errors import InputError
+
+_ROOTS = (Path(__file__).resolve().parent / "configs", Path(__file__).resolve().parent.parent / "configs")
+
+
+def config_dirs(kind: str) -> list[Path]:
+    return [r / kind for r in _ROOTS if (r / kind).is_dir()]
+
+
+def config_path(kind: str, name: str) -> Path:
+    """A named config of ``kind`` (``plant``, ``env``, ``train``, ``paper``...) or a YAML path."""
+    candidate = Path(name)
+    if candidate.suffix in (".yaml", ".yml"):
+        if not candidate.is_file():
+            raise InputError(f"{name}: config file not found")
+        return candidate
+    for d in config_dirs(kind):
+        p = d / f"{name}.yaml"
+        if p.is_file():
+            return p
+    known = sorted({p.stem for d in config_dirs(kind) for p in d.glob("*.yaml")})
+    raise InputError(f"{name}: no such {kind} config (known: {', '.join(known) or 'none'})")
+
+
+def read_yaml(path: Path) -> Any:
+    import yaml
+
+    try:
+        return yaml.safe_load(Path(path).read_text())
+    except yaml.YAMLError as exc:
+        raise InputError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot be read ({exc.strerror})") from None
+
+
+def load_config(kind: str, name: str) -> Any:
+    return read_yaml(config_path(kind, name))
+
+
+def parse_overrides(items: list[str] | None) -> dict[str, Any]:
+    """``key=value`` command-line overrides; values parsed as YAML scalars (``a.b=1`` nests)."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    for item in items or []:
+        key, eq, raw = item.partition("=")
+        if not eq or not key.strip():
+            raise InputError(f"override {item!r}: expected key=value")
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            raise InputError(f"override {item!r}: value is not a YAML scalar") from None
+        node = out
+        parts = key.strip().split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return out
+
+
+def merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out

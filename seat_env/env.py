@@ -1,0 +1,251 @@
+"""``SeatSuspension-v0``: the seat suspension with an MR damper as a Gymnasium env.
+
+The env is thin: the plant is :mod:`seat_env.plant.kernel`, the control step
+:func:`seat_env.simulate.control_step`, the sensors :mod:`seat_env.sensors`,
+the reward :mod:`seat_env.rewards` and the excitation :mod:`seat_env.excitation`;
+this class only wires defaults, randomises episodes and keeps the books.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Mapping
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import metrics
+from .errors import InputError
+from .excitation import PAPER_BAND_HZ, Excitation, white_noise
+from .filters import highpass_pole
+from .params import PlantParams, load_params
+from .plant import kernel as K
+from .plant.effects import apply_effects
+from .registration import CONTROL_HZ, EPISODE_S
+from .rewards import WdReward
+from .sensors import F_HP_DEFAULT, NO, OBS_LIMITS, OBS_NAMES, O_A_SEAT, O_U_PREV, O_X_REL
+from .simulate import (INTERNAL_HZ, NREC, R_U, ST_CONTACT, ST_U, ST_X_MAX, ST_X_MIN, W_K, W_NSUB,
+                       W_POLE, W_SPC, W_TS, env_reset, env_step, env_step_record, padded_wd_sos,
+                       substeps, workspace_size, workspace_views)
+
+Range = float | tuple[float, float]
+
+_RESET_OPTIONS = ("load_kg", "rms_ms2", "a_base", "excitation_seed")
+
+
+def _as_range(value: Range, name: str) -> tuple[float, float]:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        lo = hi = float(value)
+    else:
+        try:
+            lo, hi = (float(v) for v in value)
+        except (TypeError, ValueError):
+            raise InputError(f"{name} must be a number or a (low, high) pair, got {value!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo <= hi):
+        raise InputError(f"{name} must satisfy 0 <= low <= high, got {value!r}")
+    return lo, hi
+
+
+class SeatSuspensionEnv(gym.Env):
+    """Semi-active fore-aft seat suspension with an MR damper (Maciejewski et al. 2017).
+
+    **Action** ``Box(u_min, u_max, (1,))``: the damper control voltage in V, held
+    over the control step. Values outside the box are clipped as the driver does
+    (eq. 7), +-inf included, and counted in ``info["u_clipped"]``; NaN raises
+    ``ValueError``.
+
+    **Observation** ``Box(6,)`` float32, the seat's sensors at the end of the step
+    (table in :mod:`seat_env.sensors`): a_seat, a_base, x_rel, v_rel, v_abs
+    (estimate), u_prev. Readings saturate at the sensor ranges.
+
+    **Reward** ``-mean(a_w^2) - stop_penalty * mean(depth_mm^2)`` over the step's
+    samples (:class:`seat_env.rewards.WdReward`); ``info`` carries both terms.
+
+    **Episode**: the base is excited by band-limited white noise (or a recorded
+    signal passed to ``reset``); load and intensity are drawn per episode. The
+    episode truncates when the excitation ends (``episode_s``); it never terminates.
+
+    Parameters (``gymnasium.make("SeatSuspension-v0", **kwargs)``):
+
+    ================  =====================  =================================================
+    name              default                meaning
+    ================  =====================  =================================================
+    plant             ``"paper"``            preset name, YAML path or ``PlantParams``
+    effects           ``None``               effects to switch on, ``{name: {key: value}}``
+                                             (:mod:`seat_env.plant.effects`)
+    load_kg           ``(55.0, 90.0)``       load on the seat, kg: a value or a (low, high) range
+                                             drawn uniformly per episode
+    rms_ms2           ``(0.8, 2.0)``         base RMS acceleration, m/s^2: value or range
+    band_hz           ``(0.5, 10.0)``        excitation band, Hz
+    episode_s         ``30.0``               episode length, s
+    control_hz        ``100.0``              control rate, Hz (a divisor of ``sample_hz``)
+    sample_hz         ``1000.0``             sensor / excitation sample rate, Hz
+    internal_hz       ``2000.0``             lowest RK4 rate, Hz (sub-steps per sample)
+    stop_penalty      ``0.5``                reward weight of the squared stop penetration,
+                                             (m/s^2)^2 per mm^2
+    f_hp              ``0.05``               corner of the v_abs estimator's high-pass, Hz
+    reward_fn         ``None``               a callable ``stats -> (r, r_wd, r_stop)``
+                                             replacing :class:`WdReward`
+    render_mode       ``None``               ``"rgb_array"`` draws the last seconds
+    ================  =====================  =================================================
+
+    ``reset(options=...)`` accepts ``load_kg``, ``rms_ms2`` (fix them for the
+    episode), ``excitation_seed`` and ``a_base`` (a recorded base acceleration at
+    ``sample_hz``, replacing the noise).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(self, plant: str | PlantParams = "paper", effects: Mapping | None = None,
+                 load_kg: Range = (55.0, 90.0), rms_ms2: Range = (0.8, 2.0),
+                 band_hz: tuple[float, float] = PAPER_BAND_HZ, episode_s: float = EPISODE_S,
+                 control_hz: float = CONTROL_HZ, sample_hz: float = 1000.0,
+                 internal_hz: float = INTERNAL_HZ, stop_penalty: float = 0.5,
+                 f_hp: float = F_HP_DEFAULT, reward_fn: Callable | None = None,
+                 record: bool = False, render_mode: str | None = None):
+        params = plant if isinstance(plant, PlantParams) else load_params(plant)
+        self.params: PlantParams = apply_effects(params, effects)
+        self.load_range = _as_range(load_kg, "load_kg")
+        self.rms_range = _as_range(rms_ms2, "rms_ms2")
+        if self.rms_range[0] <= 0:
+            raise InputError(f"rms_ms2 must be positive, got {rms_ms2!r}")
+        self.band_hz = (float(band_hz[0]), float(band_hz[1]))
+        if not (episode_s > metrics.SKIP_S):
+            raise InputError(f"episode_s must exceed {metrics.SKIP_S} s, got {episode_s!r}")
+        self.episode_s = float(episode_s)
+        self.sample_hz = float(sample_hz)
+        self.control_hz = float(control_hz)
+        spc = self.sample_hz / self.control_hz
+        if not (spc >= 1 and abs(spc - round(spc)) < 1e-9):
+            raise InputError(f"control_hz {control_hz} must divide sample_hz {sample_hz}")
+        self.samples_per_step = int(round(spc))
+        self.Ts = 1.0 / self.sample_hz
+        self.n_sub = substeps(self.sample_hz, internal_hz)
+        self.n_samples = int(round(self.episode_s * self.sample_hz)) + 1
+        self.f_hp = float(f_hp)
+        self.reward_fn = reward_fn if reward_fn is not None else WdReward(stop_penalty)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise InputError(f"render_mode {render_mode!r} is not supported (use 'rgb_array')")
+        self.render_mode = render_mode
+
+        p = self.params
+        self.action_space = spaces.Box(np.float32(p.u_min), np.float32(p.u_max), (1,), np.float32)
+        hi = np.array(OBS_LIMITS, dtype=np.float32)
+        self.observation_space = spaces.Box(-hi, hi, dtype=np.float32)
+        self._obs_hi = hi.astype(np.float64)
+
+        P = K.pack(p, self.load_range[0])
+        state_len = K.new_state(P, self.Ts).shape[-1]
+        self._W = np.zeros(workspace_size(state_len))
+        self._views = workspace_views(self._W, state_len)
+        self._W[W_SPC], self._W[W_TS], self._W[W_NSUB] = self.samples_per_step, self.Ts, self.n_sub
+        self._W[W_POLE] = highpass_pole(self.f_hp, self.Ts)
+        self._views["sos"][:] = padded_wd_sos(self.sample_hz)
+        self._views["obs_hi"][:] = self._obs_hi
+        self._views["P"][:] = P
+        self._stats = self._views["stats"]
+        self._out = np.zeros(NO, dtype=np.float32)
+        self._a_base = np.zeros(self.n_samples)
+        self._history: list[np.ndarray] = []
+        self.load_kg = self.load_range[0]
+        self.rms_ms2 = self.rms_range[0]
+        self._x_max = self._x_min = 0.0
+        self._steps_left = 0
+        self.record = bool(record)
+        self._rec = np.zeros((0, NREC))
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = sorted(set(options) - set(_RESET_OPTIONS))
+        if unknown:
+            raise InputError(f"reset: unknown option {unknown[0]!r} (known: {', '.join(_RESET_OPTIONS)})")
+        rng = self.np_random
+        lo, hi = self.load_range
+        self.load_kg = float(options["load_kg"]) if "load_kg" in options else float(rng.uniform(lo, hi))
+        lo, hi = self.rms_range
+        self.rms_ms2 = float(options["rms_ms2"]) if "rms_ms2" in options else float(rng.uniform(lo, hi))
+        exc_seed = int(options.get("excitation_seed", rng.integers(2 ** 63 - 1)))
+        if "a_base" in options:
+            a = np.asarray(options["a_base"], dtype=float)
+            if a.ndim != 1 or a.size < self.samples_per_step + 1 or not np.all(np.isfinite(a)):
+                raise InputError("reset: a_base must be a finite 1-D signal longer than one control step")
+            self._a_base = a.copy()
+            self.rms_ms2 = float(np.sqrt(np.mean(a ** 2)))
+        else:
+            exc = white_noise(self.rms_ms2, self.n_samples / self.sample_hz, self.sample_hz, seed=exc_seed,
+                              band_hz=self.band_hz)
+            self._a_base = exc.a_base
+        try:
+            self._views["P"][:] = K.pack(self.params, self.load_kg)
+        except ValueError as exc:
+            raise InputError(f"reset: {exc}") from None
+        self._rec = np.zeros((self._a_base.size, NREC)) if self.record else np.zeros((0, NREC))
+        env_reset(self._W, self._a_base, self._out, self._rec)
+        self._steps_left = (self._a_base.size - 1) // self.samples_per_step
+        self._x_max = self._x_min = 0.0
+        self._history = [self._out.copy()] if self.render_mode else []
+        info = {"load_kg": self.load_kg, "rms_ms2": self.rms_ms2, "excitation_seed": exc_seed}
+        return self._out.copy(), info
+
+    def step(self, action):
+        if isinstance(action, np.ndarray):
+            u = float(action.flat[0])
+        else:
+            u = float(np.asarray(action, dtype=np.float64).reshape(-1)[0])
+        if u != u:
+            raise ValueError("SeatSuspension-v0.step: action is NaN (a voltage in V was expected)")
+        if self._steps_left <= 0:
+            raise RuntimeError("SeatSuspension-v0.step called after the episode ended; call reset()")
+        p = self.params
+        clipped = not (p.u_min <= u <= p.u_max)
+        if self.record:
+            env_step_record(self._W, self._a_base, self._out, u, self._rec)
+        else:
+            env_step(self._W, self._a_base, self._out, u)
+        self._steps_left -= 1
+        st = self._stats.tolist()
+        reward, r_wd, r_stop = self.reward_fn(st)
+        if st[ST_X_MAX] > self._x_max:
+            self._x_max = st[ST_X_MAX]
+        if st[ST_X_MIN] < self._x_min:
+            self._x_min = st[ST_X_MIN]
+        truncated = self._steps_left <= 0
+        if reward != reward or reward in (math.inf, -math.inf):  # never hand NaN to a learner
+            reward, truncated = -1e6, True
+        if self._history:
+            self._history.append(self._out.copy())
+        info = {"reward_wd": r_wd, "reward_stop": r_stop, "u_applied": st[ST_U], "u_clipped": clipped,
+                "stop_contact": st[ST_CONTACT] > 0.0, "s_tx_mm": (self._x_max - self._x_min) * 1e3}
+        return self._out.copy(), reward, False, truncated, info
+
+    # ------------------------------------------------------------------ render
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from .plotting import render_signals
+
+        hist = np.array(self._history) if self._history else self._out[None, :].copy()
+        keep = int(5.0 * self.control_hz)
+        return render_signals(hist[-keep:], 1.0 / self.control_hz, OBS_NAMES,
+                              (O_A_SEAT, 1, O_X_REL, O_U_PREV), title=f"load {self.load_kg:.0f} kg, "
+                              f"base {self.rms_ms2:.2f} m/s^2")
+
+    # ------------------------------------------------------------------ helpers
+    def excitation(self) -> Excitation:
+        """The current episode's base acceleration."""
+        return Excitation(self.sample_hz, self._a_base.copy())
+
+    def trajectory(self) -> dict[str, np.ndarray]:
+        """The episode so far at every sample (needs ``record=True``): t, a_base,
+        a_seat, x_rel, v_rel, v_abs (true), i, f_damper, u (commanded)."""
+        if not self.record:
+            raise RuntimeError("trajectory() needs SeatSuspensionEnv(record=True)")
+        n = int(self._W[W_K]) + 1
+        r = self._rec[:n]
+        return {"t": np.arange(n) * self.Ts, "a_base": self._a_base[:n].copy(),
+                "a_seat": r[:, K.R_A_SEAT].copy(), "x_rel": r[:, K.R_X].copy(), "v_rel": r[:, K.R_V].copy(),
+                "v_abs": r[:, K.R_V_ABS].copy(), "i": r[:, K.R_I].copy(), "f_damper": r[:, K.R_F_MR].copy(),
+                "u": r[:, R_U].copy()}

@@ -1,0 +1,333 @@
+"""The jitted plant: paper eqs. (1)-(5) with springs, limit stops, friction and
+the optional effects of :mod:`seat_env.plant.effects`. Nothing else integrates
+the plant.
+
+Coordinates are relative to the base (spec ``plant-model.md``): ``x = q_1 - q_s``,
+``v = x'``; the base acceleration ``a_base = q_s''`` drives the plant and
+``a_seat = q_1'' = v' + a_base`` is what the seat accelerometer reads.
+
+Integration: fixed-step RK4 with ``n_sub`` sub-steps per input sample of
+period ``Ts``; ``a_base`` is interpolated linearly between samples, the
+commanded voltage ``u`` is held over each sample (zero-order hold), delayed
+(control_delay) and clipped to ``[u_min, u_max]`` (eq. 7). The derivative at
+the end of a sub-step is the next sub-step's first stage (only eq. 5 sees the
+new ``u``), so recording ``a_seat`` at every sample costs no extra evaluation.
+
+State vector ``S`` of one plant::
+
+    [x, v, z, i, x_d, x_b1, v_b1, x_b2, v_b2, v_s, k, ring...]
+
+``x_d``: damper piston behind a free play or compliant mount; ``x_b*``, ``v_b*``:
+the occupant's body masses relative to the base; ``v_s``: base velocity;
+``k``: samples integrated so far; ``ring``: delay line of commanded voltages,
+one entry per sample. Batched kernels take ``S`` and ``P`` with one row per plant.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+# Floating-point contraction and reciprocal multiplication only: NaN/inf keep
+# their IEEE meaning (the voltage clip relies on it).
+_FM = {"contract", "arcp", "nsz"}
+_HOT = dict(cache=True, fastmath=_FM)
+_INLINE = dict(cache=True, fastmath=_FM, inline="always")
+
+# ---- parameter vector layout (see pack) ----
+(P_INV_M_SEAT, P_K_SPRING, P_X_STOP, P_K_STOP, P_C_STOP,
+ P_F_C, P_INV_V_F, P_C_F, P_U_MIN, P_U_MAX,
+ P_C, P_F0, P_DELTA, P_BETA, P_GAMMA,
+ P_A1, P_A0, P_B2, P_B1, P_B0, P_INV_T_MR, P_K_MR,
+ P_INV_MB1, P_KB1, P_CB1, P_INV_MB2, P_KB2, P_CB2,
+ P_DELAY, P_F_ST, P_INV_V_ST, P_GAP, P_K_MOUNT, P_C_MOUNT, P_SERIES,
+ P_G_SKY, P_M_SEAT) = range(37)
+NP = 37
+
+# ---- state vector layout ----
+S_X, S_V, S_Z, S_I, S_XD, S_XB1, S_VB1, S_XB2, S_VB2, S_VS, S_K = range(11)
+NY = 9  # integrated states, x ... v_b2
+S_RING = 11
+
+# ---- columns of a recorded trajectory ----
+R_A_SEAT, R_X, R_V, R_I, R_F_MR, R_V_ABS = range(6)
+NR = 6
+
+#: Contact stiffness of a free play whose mount is otherwise rigid, N/m.
+K_CONTACT = 1.0e6
+
+
+def pack(params, load_kg: float) -> np.ndarray:
+    """The kernel's parameter vector for one plant carrying ``load_kg`` (kg)."""
+    p = params
+    if not (math.isfinite(load_kg) and load_kg >= 0.0):
+        raise ValueError(f"load must be a non-negative number of kg, got {load_kg!r}")
+    P = np.zeros(NP)
+    r1, r2 = p.body_mass_ratio, p.body2_mass_ratio
+    m_seat = p.m_frame + load_kg * (1.0 - r1 - r2)
+    P[P_M_SEAT] = m_seat
+    P[P_INV_M_SEAT] = 1.0 / m_seat
+    P[P_K_SPRING], P[P_X_STOP], P[P_K_STOP], P[P_C_STOP] = p.k_spring, p.x_stop, p.k_stop, p.c_stop
+    P[P_F_C], P[P_INV_V_F], P[P_C_F] = p.f_coulomb, 1.0 / p.v_friction, p.c_friction
+    P[P_U_MIN], P[P_U_MAX] = p.u_min, p.u_max
+    P[P_C], P[P_F0], P[P_DELTA], P[P_BETA], P[P_GAMMA] = p.c, p.f0, p.delta, p.beta, p.gamma
+    P[P_A1], P[P_A0], P[P_B2], P[P_B1], P[P_B0] = p.a1, p.a0, p.b2, p.b1, p.b0
+    P[P_INV_T_MR], P[P_K_MR] = 1.0 / p.t_mr, p.k_mr
+    for (im, ik, ic), ratio, f_hz, zeta in (
+        ((P_INV_MB1, P_KB1, P_CB1), r1, p.body_f_hz, p.body_zeta),
+        ((P_INV_MB2, P_KB2, P_CB2), r2, p.body2_f_hz, p.body2_zeta),
+    ):
+        m_b = load_kg * ratio
+        if m_b > 0.0:
+            w = 2.0 * math.pi * f_hz
+            P[im], P[ik], P[ic] = 1.0 / m_b, m_b * w * w, 2.0 * zeta * m_b * w
+    P[P_DELAY] = p.delay_s
+    P[P_F_ST], P[P_INV_V_ST] = p.f_stiction, 1.0 / p.v_stribeck
+    P[P_GAP] = 0.5 * p.free_play_m
+    series = p.free_play_m > 0.0 or math.isfinite(p.k_mount)
+    P[P_SERIES] = 1.0 if series else 0.0
+    P[P_K_MOUNT] = p.k_mount if math.isfinite(p.k_mount) else K_CONTACT
+    P[P_C_MOUNT] = p.c_mount if math.isfinite(p.k_mount) else 0.0
+    P[P_G_SKY] = p.g_sky
+    return P
+
+
+def ring_length(delay_s: float, Ts: float) -> int:
+    """Delay-line entries needed for a delay of ``delay_s`` at sample period ``Ts``."""
+    return int(math.ceil(delay_s / Ts)) + 3 if delay_s > 0.0 else 1
+
+
+def new_state(P: np.ndarray, Ts: float) -> np.ndarray:
+    """Plants at rest (all zeros), one row per row of ``P``, with delay lines long enough."""
+    d = float(np.max(P[..., P_DELAY]))
+    return np.zeros(P.shape[:-1] + (S_RING + ring_length(d, Ts),))
+
+
+# tanh on |x| < 9.5 as a [9/8] rational (|error| < 3.1e-8, i.e. < 2e-6 N of
+# friction force); libm's tanh is the single largest cost of a derivative.
+_TP = (0.9999998471888644, 0.13339043478426998, 0.0034463317073422867,
+       1.9822810937261346e-05, 1.2312376447611757e-08)
+_TQ = (0.4667231894028693, 0.025688036169656377, 0.00032061228284570575,
+       7.339873912720377e-07)
+
+
+@njit(**_INLINE)
+def tanh_fast(x):
+    if x >= 9.5:
+        return 1.0
+    if x <= -9.5:
+        return -1.0
+    s = x * x
+    num = _TP[0] + s * (_TP[1] + s * (_TP[2] + s * (_TP[3] + s * _TP[4])))
+    den = 1.0 + s * (_TQ[0] + s * (_TQ[1] + s * (_TQ[2] + s * _TQ[3])))
+    r = x * num / den
+    return min(1.0, max(-1.0, r))
+
+
+@njit(**_INLINE)
+def damper_force(x, v, z, i, P):
+    """Eqs. (2)-(4) at piston displacement ``x``, velocity ``v``: ``(F_mr, z')``."""
+    d = P[P_A1] * i + P[P_A0]
+    alpha = (P[P_B2] * i + P[P_B1]) * i + P[P_B0]
+    f_mr = d * v + P[P_C] * x + alpha * z + P[P_F0]
+    dz = P[P_DELTA] * v - P[P_BETA] * v * abs(z) - P[P_GAMMA] * z * abs(v)
+    return f_mr, dz
+
+
+@njit(**_INLINE)
+def deriv(y, ab, u, P):
+    """Right-hand side at state ``y = (x, v, z, i, x_d, x_b1, v_b1, x_b2, v_b2)``,
+    base acceleration ``ab`` and applied voltage ``u``.
+
+    Returns ``(dy, a_seat, F_mr)`` with ``dy`` a 9-tuple."""
+    x, v, z, i, xd, xb1, vb1, xb2, vb2 = y
+    di = (P[P_K_MR] * u - i) * P[P_INV_T_MR]                      # eq. (5)
+    if P[P_SERIES] > 0.0:
+        # damper behind a mount spring k_m (|| c_m) with clearance +-gap;
+        # the piston is massless, so its velocity follows from force balance
+        d = P[P_A1] * i + P[P_A0]
+        alpha = (P[P_B2] * i + P[P_B1]) * i + P[P_B0]
+        e = x - xd
+        g = P[P_GAP]
+        rest = P[P_C] * xd + alpha * z + P[P_F0]
+        if e > g or e < -g:
+            ee = e - g if e > g else e + g
+            km = P[P_K_MOUNT]
+            cm = P[P_C_MOUNT]
+            vp = (km * ee + cm * v - rest) / (d + cm)
+            f_mr = km * ee + cm * (v - vp)
+        else:
+            vp = -rest / d
+            f_mr = 0.0
+        dxd = vp
+        dz = P[P_DELTA] * vp - P[P_BETA] * vp * abs(z) - P[P_GAMMA] * z * abs(vp)
+    else:
+        f_mr, dz = damper_force(x, v, z, i, P)                    # eqs. (2)-(4)
+        dxd = 0.0
+    f_slide = P[P_F_C]
+    if P[P_F_ST] > 0.0:
+        r = v * P[P_INV_V_ST]
+        f_slide += P[P_F_ST] * math.exp(-r * r)                    # Stribeck breakaway
+    f = -P[P_K_SPRING] * x - f_slide * tanh_fast(v * P[P_INV_V_F]) - P[P_C_F] * v - f_mr
+    xs = P[P_X_STOP]
+    if x > xs:
+        f -= P[P_K_STOP] * (x - xs) + P[P_C_STOP] * v
+    elif x < -xs:
+        f -= P[P_K_STOP] * (x + xs) + P[P_C_STOP] * v
+    dvb1 = 0.0
+    dvb2 = 0.0
+    if P[P_INV_MB1] > 0.0:
+        fb = P[P_KB1] * (xb1 - x) + P[P_CB1] * (vb1 - v)
+        f += fb
+        dvb1 = -fb * P[P_INV_MB1] - ab
+    if P[P_INV_MB2] > 0.0:
+        fb = P[P_KB2] * (xb2 - x) + P[P_CB2] * (vb2 - v)
+        f += fb
+        dvb2 = -fb * P[P_INV_MB2] - ab
+    a_seat = f * P[P_INV_M_SEAT]                                  # eq. (1)
+    return (v, a_seat - ab, dz, di, dxd, vb1, dvb1, vb2, dvb2), a_seat, f_mr
+
+
+@njit(**_INLINE)
+def _axpy(y, c, k):
+    return (y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2], y[3] + c * k[3],
+            y[4] + c * k[4], y[5] + c * k[5], y[6] + c * k[6], y[7] + c * k[7],
+            y[8] + c * k[8])
+
+
+@njit(**_INLINE)
+def _with_di(k, y, u, P):
+    """``k`` with its current derivative recomputed for voltage ``u`` (FSAL reuse)."""
+    return (k[0], k[1], k[2], (P[P_K_MR] * u - y[3]) * P[P_INV_T_MR], k[4], k[5], k[6],
+            k[7], k[8])
+
+
+@njit(**_INLINE)
+def rk4_step(y, k1, ab_mid, ab_end, u, h, P):
+    """One RK4 step from ``y`` whose derivative is ``k1``; returns the new state
+    and the derivative, a_seat and F_mr there."""
+    k2, _, _ = deriv(_axpy(y, 0.5 * h, k1), ab_mid, u, P)
+    k3, _, _ = deriv(_axpy(y, 0.5 * h, k2), ab_mid, u, P)
+    k4, _, _ = deriv(_axpy(y, h, k3), ab_end, u, P)
+    c = h / 6.0
+    yn = (y[0] + c * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
+          y[1] + c * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+          y[2] + c * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
+          y[3] + c * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
+          y[4] + c * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]),
+          y[5] + c * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]),
+          y[6] + c * (k1[6] + 2.0 * (k2[6] + k3[6]) + k4[6]),
+          y[7] + c * (k1[7] + 2.0 * (k2[7] + k3[7]) + k4[7]),
+          y[8] + c * (k1[8] + 2.0 * (k2[8] + k3[8]) + k4[8]))
+    kn, a_seat, f_mr = deriv(yn, ab_end, u, P)
+    return yn, kn, a_seat, f_mr
+
+
+@njit(**_INLINE)
+def clip_u(u, P):
+    """Eq. (7): the driver's voltage limits (NaN falls to u_min)."""
+    if u >= P[P_U_MAX]:
+        return P[P_U_MAX]
+    if u >= P[P_U_MIN]:
+        return u
+    return P[P_U_MIN]
+
+
+@njit(**_HOT)
+def _delayed_u(S, P, k, j, n_sub, Ts):
+    """Mean over sub-step ``j`` of sample ``k`` of the held command delayed by
+    ``delay_s`` (exact for a zero-order-hold signal, continuous in the delay)."""
+    H = S.shape[0] - S_RING
+    s0 = k + j / n_sub - P[P_DELAY] / Ts
+    m = math.floor(s0)
+    w0 = min(m + 1.0 - s0, 1.0 / n_sub)
+    mi = int(m)
+    u_rest = clip_u(0.0, P)
+    u0 = S[S_RING + mi % H] if mi >= 0 else u_rest
+    u1 = S[S_RING + (mi + 1) % H] if mi + 1 >= 0 else u_rest
+    return (w0 * u0 + (1.0 / n_sub - w0) * u1) * n_sub
+
+
+@njit(**_INLINE)
+def load_y(S):
+    return (S[0], S[1], S[2], S[3], S[4], S[5], S[6], S[7], S[8])
+
+
+@njit(**_INLINE)
+def store_y(S, y):
+    for q in range(NY):
+        S[q] = y[q]
+
+
+@njit(**_HOT)
+def start(S, P, ab, u):
+    """Derivative (and a_seat, F_mr) at the current state: the first RK4 stage."""
+    return deriv(load_y(S), ab, clip_u(u, P), P)
+
+
+@njit(**_INLINE)
+def advance_sample(S, P, k1, a0, a1, u_cmd, Ts, n_sub):
+    """Integrate one sample period (``a_base`` from ``a0`` to ``a1``, command
+    ``u_cmd`` held) from the state in ``S`` whose derivative is ``k1``.
+    Returns ``(k1_next, a_seat, F_mr)`` at the end of the sample."""
+    k = int(S[S_K])
+    u_now = clip_u(u_cmd, P)
+    delayed = P[P_DELAY] > 0.0
+    if delayed:
+        S[S_RING + k % (S.shape[0] - S_RING)] = u_now
+    h = Ts / n_sub
+    y = load_y(S)
+    a_seat = 0.0
+    f_mr = 0.0
+    da = (a1 - a0) / n_sub
+    for j in range(n_sub):
+        u = _delayed_u(S, P, k, j, n_sub, Ts) if delayed else u_now
+        k1 = _with_di(k1, y, u, P)
+        y, k1, a_seat, f_mr = rk4_step(y, k1, a0 + da * (j + 0.5), a0 + da * (j + 1), u, h, P)
+    store_y(S, y)
+    S[S_VS] += 0.5 * (a0 + a1) * Ts
+    S[S_K] = k + 1
+    return k1, a_seat, f_mr
+
+
+@njit(**_INLINE)
+def _record(S, a_seat, f_mr, rec, k):
+    rec[k, R_A_SEAT] = a_seat
+    rec[k, R_X] = S[S_X]
+    rec[k, R_V] = S[S_V]
+    rec[k, R_I] = S[S_I]
+    rec[k, R_F_MR] = f_mr
+    rec[k, R_V_ABS] = S[S_V] + S[S_VS]
+
+
+@njit(**_HOT)
+def integrate(S, P, a_base, u, Ts, n_sub, rec):
+    """Open loop from the current state over the samples of ``a_base`` (length N)
+    with per-sample held commands ``u``; ``rec`` (N x NR) receives a_seat, x, v,
+    i, F_mr and v_abs at every sample time, row 0 being the current state."""
+    N = a_base.shape[0]
+    k1, a_seat, f_mr = start(S, P, a_base[0], u[0])
+    _record(S, a_seat, f_mr, rec, 0)
+    for k in range(N - 1):
+        k1, a_seat, f_mr = advance_sample(S, P, k1, a_base[k], a_base[k + 1], u[k], Ts, n_sub)
+        _record(S, a_seat, f_mr, rec, k + 1)
+
+
+@njit(cache=True, fastmath=_FM, parallel=True)
+def integrate_batch(S, P, a_base, u, Ts, n_sub, rec):
+    """:func:`integrate` for a batch: ``S`` (B x ns), ``P`` (B x NP), ``a_base`` and
+    ``u`` (B x N), ``rec`` (B x N x NR); plants run in parallel threads."""
+    for b in prange(S.shape[0]):
+        integrate(S[b], P[b], a_base[b], u[b], Ts, n_sub, rec[b])
+
+
+@njit(**_HOT)
+def rk4_steps(S, P, ab, u, h, n):
+    """``n`` bare RK4 steps of size ``h`` at constant inputs: the speed reference."""
+    y = load_y(S)
+    k1, _, _ = deriv(y, ab, u, P)
+    for _ in range(n):
+        y, k1, _, _ = rk4_step(y, k1, ab, ab, u, h, P)
+    store_y(S, y)

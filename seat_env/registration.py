@@ -1,0 +1,25 @@
+"""Gymnasium registration of seat-env's environments (string entry points only).
+
+Version history of ``SeatSuspension``:
+
+- ``v0``: damper voltage action in volts, six sensor observations, reward
+  ``-(mean Wd-weighted a_seat^2) - stop penalty``; 100 Hz control, 30 s episodes.
+"""
+
+ENV_ID = "SeatSuspension-v0"
+CONTROL_HZ = 100.0
+EPISODE_S = 30.0
+MAX_EPISODE_STEPS = int(round(CONTROL_HZ * EPISODE_S))
+
+
+def register_envs() -> None:
+    from gymnasium.envs.registration import register, registry
+
+    if ENV_ID in registry:
+        return
+    register(
+        id=ENV_ID,
+        entry_point="seat_env.env:SeatSuspensionEnv",
+        vector_entry_point="seat_env.vector:SeatSuspensionVectorEnv",
+        max_episode_steps=MAX_EPISODE_STEPS,
+    )

@@ -1,0 +1,376 @@
+"""Making runs from the kernel: the closed-loop control step (shared by the env,
+the vector env and the benchmarks), whole-run rollouts, and replay of measured runs.
+
+A control step holds one commanded voltage over ``n`` input samples, integrates
+the plant (:mod:`seat_env.plant.kernel`), runs the sensors
+(:mod:`seat_env.sensors`) and the Wd filter of the reward at every sample, and
+leaves the observation at the step's end in ``obs``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+from numba import njit, prange
+
+from . import metrics
+from .control import law_u, law_vector
+from .errors import InputError
+from .excitation import Excitation
+from .filters import highpass_pole, highpass_step, sos_step
+from .params import PlantParams
+from .plant import kernel as K
+from .plant.kernel import P_X_STOP, S_V, S_VS, S_X, advance_sample, clip_u, start
+from .runs import MeasuredRun
+from .sensors import F_HP_DEFAULT, NO, O_A_BASE, O_A_SEAT, O_U_PREV, O_V_ABS, O_V_REL, O_X_REL
+
+#: Lowest internal integration rate, Hz (sub-steps per sample = ceil(rate / fs)).
+INTERNAL_HZ = 2000.0
+
+# ---- controller-side state E (sensors and the reward's Wd filter) ----
+E_VABS, E_VABS_RAW, E_U_PREV, E_A_SEAT, E_WD = 0, 1, 2, 3, 4
+NE = E_WD + 2 * 3
+# ---- per-step statistics ----
+ST_SUM_AW2, ST_N, ST_CONTACT, ST_DEPTH2, ST_X_MAX, ST_X_MIN, ST_U = range(7)
+NST = 7
+# ---- extra recorded columns beside kernel.R_* ----
+R_U = K.NR
+NREC = K.NR + 1
+
+_HOT = dict(cache=True, fastmath={"contract", "arcp", "nsz"})
+
+
+def substeps(fs: float, internal_hz: float = INTERNAL_HZ) -> int:
+    return max(1, int(math.ceil(internal_hz / fs - 1e-9)))
+
+
+@njit(**_HOT)
+def observe(S, E, a_base_now, obs):
+    obs[O_A_SEAT] = E[E_A_SEAT]
+    obs[O_A_BASE] = a_base_now
+    obs[O_X_REL] = S[S_X]
+    obs[O_V_REL] = S[S_V]
+    obs[O_V_ABS] = E[E_VABS]
+    obs[O_U_PREV] = E[E_U_PREV]
+
+
+@njit(**_HOT)
+def reset_observer(S, E, P, a_base0, obs):
+    """Sensors at rest for the plant in ``S`` (called once at t = 0)."""
+    E[:] = 0.0
+    E[E_U_PREV] = clip_u(0.0, P)
+    E[E_VABS_RAW] = S[S_V] + S[S_VS]
+    _, a_seat, _ = start(S, P, a_base0, 0.0)
+    E[E_A_SEAT] = a_seat
+    observe(S, E, a_base0, obs)
+
+
+@njit(**_HOT)
+def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, stats, obs, rec):
+    """Hold ``u_cmd`` over samples ``k0 .. k0+n`` of ``a_base``; statistics of the
+    ``n`` new samples go to ``stats``, the observation at their end to ``obs``.
+    When ``rec`` has rows, rows ``k0+1 .. k0+n`` get the trajectory and rows
+    ``k0 .. k0+n-1`` the command (held from each sample, as the data contract says)."""
+    k1, a_seat, f_mr = start(S, P, a_base[k0], u_cmd)
+    x_stop = P[P_X_STOP]
+    sum_aw2 = 0.0
+    contact = 0.0
+    depth2 = 0.0
+    x_max = -np.inf
+    x_min = np.inf
+    recording = rec.shape[0] > 0
+    for j in range(n):
+        k = k0 + j
+        k1, a_seat, f_mr = advance_sample(S, P, k1, a_base[k], a_base[k + 1], u_cmd, Ts, n_sub)
+        v_abs = S[S_V] + S[S_VS]
+        E[E_VABS] = highpass_step(E[E_VABS], v_abs, E[E_VABS_RAW], pole)
+        E[E_VABS_RAW] = v_abs
+        aw = sos_step(sos, E[E_WD:], a_seat)
+        sum_aw2 += aw * aw
+        x = S[S_X]
+        depth = abs(x) - x_stop
+        if depth > 0.0:
+            contact += 1.0
+            depth2 += depth * depth
+        x_max = max(x_max, x)
+        x_min = min(x_min, x)
+        if recording:
+            K._record(S, a_seat, f_mr, rec, k + 1)
+            rec[k, R_U] = u_cmd
+    u_applied = clip_u(u_cmd, P)
+    E[E_A_SEAT] = a_seat
+    E[E_U_PREV] = u_applied
+    stats[ST_SUM_AW2] = sum_aw2
+    stats[ST_N] = n
+    stats[ST_CONTACT] = contact
+    stats[ST_DEPTH2] = depth2
+    stats[ST_X_MAX] = x_max
+    stats[ST_X_MIN] = x_min
+    stats[ST_U] = u_applied
+    observe(S, E, a_base[k0 + n], obs)
+
+
+# ---- the env's workspace: every array of one plant's control step in one buffer,
+# so that a Python-side env step crosses into numba with four arguments ----
+W_K, W_SPC, W_TS, W_NSUB, W_POLE = 0, 1, 2, 3, 4
+W_HEAD = 8
+W_P = W_HEAD
+W_SOS = W_P + K.NP
+W_E = W_SOS + 18
+W_ST = W_E + NE
+W_OBS = W_ST + NST
+W_HI = W_OBS + NO
+W_S = W_HI + NO
+
+
+def workspace_size(state_len: int) -> int:
+    return W_S + state_len
+
+
+def workspace_views(W: np.ndarray, state_len: int) -> dict[str, np.ndarray]:
+    """Named numpy views into a workspace row (P, sos, E, stats, obs, obs_hi, S)."""
+    return {"P": W[..., W_P:W_SOS], "sos": W[..., W_SOS:W_E].reshape(W.shape[:-1] + (3, 6)),
+            "E": W[..., W_E:W_ST], "stats": W[..., W_ST:W_OBS], "obs": W[..., W_OBS:W_HI],
+            "obs_hi": W[..., W_HI:W_S], "S": W[..., W_S:W_S + state_len]}
+
+
+@njit(**_HOT)
+def _views(W):
+    return (W[W_P:W_SOS], W[W_SOS:W_E].reshape((3, 6)), W[W_E:W_ST], W[W_ST:W_OBS],
+            W[W_OBS:W_HI], W[W_HI:W_S], W[W_S:])
+
+
+@njit(**_HOT)
+def _export_obs(obs, hi, out):
+    for q in range(NO):
+        out[q] = min(hi[q], max(-hi[q], obs[q]))
+
+
+@njit(**_HOT)
+def env_step_record(W, a_base, out, u, rec):
+    """One env step on workspace ``W``: hold ``u`` over the next ``W[W_SPC]`` samples,
+    advance the sample index, write the clipped observation to ``out`` (float32)
+    and, if ``rec`` has rows, the trajectory of the step's samples."""
+    P, sos, E, stats, obs, hi, S = _views(W)
+    k0 = int(W[W_K])
+    n = int(W[W_SPC])
+    control_step(S, E, P, a_base, k0, n, u, W[W_TS], int(W[W_NSUB]), sos, W[W_POLE], stats, obs, rec)
+    W[W_K] = k0 + n
+    _export_obs(obs, hi, out)
+
+
+@njit(**_HOT)
+def env_step(W, a_base, out, u):
+    """:func:`env_step_record` without a trajectory."""
+    env_step_record(W, a_base, out, u, np.empty((0, NREC)))
+
+
+@njit(**_HOT)
+def env_reset(W, a_base, out, rec):
+    """Plant and sensors at rest at sample 0; row 0 of ``rec`` (if any) gets t = 0."""
+    P, sos, E, stats, obs, hi, S = _views(W)
+    S[:] = 0.0
+    W[W_K] = 0.0
+    reset_observer(S, E, P, a_base[0], obs)
+    _export_obs(obs, hi, out)
+    if rec.shape[0] > 0:
+        k1, a_seat, f_mr = start(S, P, a_base[0], 0.0)
+        K._record(S, a_seat, f_mr, rec, 0)
+        rec[0, R_U] = 0.0
+
+
+@njit(cache=True, fastmath={"contract", "arcp", "nsz"}, parallel=True)
+def env_step_batch(W, a_base, out, u, active):
+    """:func:`env_step` for every row ``b`` of ``W`` with ``active[b]``."""
+    for b in prange(W.shape[0]):
+        if active[b]:
+            env_step(W[b], a_base[b], out[b], u[b])
+
+
+@njit(**_HOT)
+def rollout(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, rec):
+    """Closed loop over all of ``a_base`` with the jitted law ``L`` deciding every
+    ``spc`` samples; ``rec`` (N x NREC) receives the whole trajectory."""
+    N = a_base.shape[0]
+    obs = np.empty(NO)
+    stats = np.empty(NST)
+    reset_observer(S, E, P, a_base[0], obs)
+    k1, a_seat, f_mr = start(S, P, a_base[0], 0.0)
+    K._record(S, a_seat, f_mr, rec, 0)
+    k = 0
+    u = 0.0
+    while k < N - 1:
+        n = min(spc, N - 1 - k)
+        u = law_u(L, obs)
+        control_step(S, E, P, a_base, k, n, u, Ts, n_sub, sos, pole, stats, obs, rec)
+        k += n
+    rec[N - 1, R_U] = u
+
+
+@njit(cache=True, fastmath={"contract", "arcp", "nsz"}, parallel=True)
+def rollout_batch(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, rec):
+    """:func:`rollout` over a batch (rows of S, E, P, a_base, L, rec) in parallel."""
+    for b in prange(S.shape[0]):
+        rollout(S[b], E[b], P[b], a_base[b], Ts, n_sub, spc, L[b], sos, pole, rec[b])
+
+
+# --------------------------------------------------------------------------- API
+
+@dataclass(frozen=True)
+class Controller:
+    """A classical controller: ``constant`` (passive, ``u`` V), ``skyhook`` (eqs. 6-7,
+    gain ``g_sky`` V s/m) or ``guard`` (stroke guard at ``x_guard`` m, optionally on
+    top of sky-hook). ``u_min``/``u_max`` default to the plant's limits."""
+
+    kind: str
+    u: float = 0.0
+    g_sky: float | None = None
+    x_guard: float = 0.01
+    guard_on_skyhook: bool = False
+    u_min: float | None = None
+    u_max: float | None = None
+
+    def limits(self, params: PlantParams) -> tuple[float, float]:
+        lo = params.u_min if self.u_min is None else self.u_min
+        hi = params.u_max if self.u_max is None else self.u_max
+        return lo, hi
+
+    def law(self, params: PlantParams) -> np.ndarray:
+        lo, hi = self.limits(params)
+        g = params.g_sky if self.g_sky is None else self.g_sky
+        return law_vector(self.kind, u=self.u, g_sky=g, u_min=lo, u_max=hi, x_guard=self.x_guard,
+                          guard_on_skyhook=self.guard_on_skyhook)
+
+    def meta(self, params: PlantParams) -> dict[str, Any]:
+        """The sidecar's ``controller`` object (spec ``measured-runs.md``)."""
+        lo, hi = self.limits(params)
+        if self.kind == "constant":
+            return {"type": "constant", "u": self.u}
+        g = params.g_sky if self.g_sky is None else self.g_sky
+        if self.kind == "skyhook":
+            return {"type": "skyhook", "g_sky": g, "u_min": lo, "u_max": hi}
+        return {"type": "other", "name": "stroke-guard", "x_guard": self.x_guard,
+                "on_skyhook": self.guard_on_skyhook, "g_sky": g, "u_min": lo, "u_max": hi}
+
+    @classmethod
+    def from_meta(cls, ctrl: dict[str, Any]) -> "Controller":
+        kind = ctrl["type"]
+        if kind == "constant":
+            return cls("constant", u=float(ctrl["u"]))
+        if kind == "skyhook":
+            return cls("skyhook", g_sky=float(ctrl["g_sky"]), u_min=ctrl.get("u_min"),
+                       u_max=ctrl.get("u_max"))
+        raise InputError(f"controller {ctrl.get('name', kind)!r} cannot be re-created for a simulation")
+
+
+@dataclass
+class Setup:
+    """Everything fixed about how a run is simulated."""
+
+    fs: float = 1000.0
+    control_hz: float | None = None          # None: the controller decides at every sample
+    internal_hz: float = INTERNAL_HZ
+    f_hp: float = F_HP_DEFAULT                 # absolute-velocity estimator's corner, Hz
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def Ts(self) -> float:
+        return 1.0 / self.fs
+
+    @property
+    def samples_per_control(self) -> int:
+        if self.control_hz is None:
+            return 1
+        spc = self.fs / self.control_hz
+        if abs(spc - round(spc)) > 1e-6 or round(spc) < 1:
+            raise InputError(f"control rate {self.control_hz} Hz must divide the sample rate {self.fs} Hz")
+        return int(round(spc))
+
+
+def padded_wd_sos(fs: float) -> np.ndarray:
+    """The Wd filter's sections at ``fs``, padded with pass-through sections to three."""
+    sos = metrics.wd_sos(fs)
+    if sos.shape[0] < 3:
+        sos = np.vstack([sos, np.tile([1.0, 0, 0, 1.0, 0, 0], (3 - sos.shape[0], 1))])
+    return sos
+
+
+def _prepare(params: PlantParams, load_kg: float, fs: float):
+    try:
+        P = K.pack(params, load_kg)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    return P
+
+
+def simulate(params: PlantParams, load_kg: float, excitation: Excitation, controller: Controller,
+             setup: Setup | None = None, name: str = "sim", notes: str = "") -> MeasuredRun:
+    """One closed-loop run of the model, as a measured run of the data contract."""
+    setup = setup or Setup(fs=excitation.fs)
+    if abs(setup.fs - excitation.fs) > 1e-9:
+        raise InputError(f"excitation sampled at {excitation.fs} Hz, setup at {setup.fs} Hz")
+    rec = _rollout_many(params, [load_kg], [excitation.a_base], [controller], setup)[0]
+    meta: dict[str, Any] = {"load_kg": float(load_kg), "controller": controller.meta(params),
+                            "excitation": {"kind": "white-noise" if excitation.q_base is not None
+                                           else "recorded", "rms_ms2": round(excitation.rms, 6)},
+                            "notes": notes or "simulated by seat-env"}
+    return _run_from_rec(name, excitation.a_base, rec, setup.fs, meta)
+
+
+def _rollout_many(params: PlantParams | Sequence[PlantParams], loads: Sequence[float],
+                  a_bases: Sequence[np.ndarray], controllers: Sequence[Controller],
+                  setup: Setup) -> np.ndarray:
+    """Batch of closed-loop rollouts (equal lengths); returns (B, N, NREC)."""
+    B = len(loads)
+    plist = list(params) if isinstance(params, (list, tuple)) else [params] * B
+    P = np.stack([_prepare(p, m, setup.fs) for p, m in zip(plist, loads)])
+    L = np.stack([c.law(p) for c, p in zip(controllers, plist)])
+    A = np.ascontiguousarray(np.stack(a_bases), dtype=float)
+    S = K.new_state(P, setup.Ts)
+    E = np.zeros((B, NE))
+    rec = np.zeros((B, A.shape[1], NREC))
+    sos = padded_wd_sos(setup.fs)
+    rollout_batch(S, E, P, A, setup.Ts, substeps(setup.fs, setup.internal_hz), setup.samples_per_control,
+                  L, sos, highpass_pole(setup.f_hp, setup.Ts), rec)
+    return rec
+
+
+def rollout_criteria(params, loads, a_bases, controllers, setup: Setup) -> list[metrics.Criteria]:
+    """TFE and s_tx of a batch of closed-loop runs (used by benchmarks and calibration)."""
+    rec = _rollout_many(params, loads, a_bases, controllers, setup)
+    return [metrics.criteria(a, r[:, K.R_A_SEAT], r[:, K.R_X], setup.fs) for a, r in zip(a_bases, rec)]
+
+
+def _run_from_rec(name: str, a_base: np.ndarray, rec: np.ndarray, fs: float, meta: dict) -> MeasuredRun:
+    t = np.arange(a_base.size) / fs
+    return MeasuredRun(name=name, t=t, a_base=np.asarray(a_base, dtype=float).copy(),
+                       a_seat=rec[:, K.R_A_SEAT].copy(), x_rel=rec[:, K.R_X].copy(),
+                       u=rec[:, R_U].copy(), meta=meta,
+                       extra={"i": rec[:, K.R_I].copy(), "f_damper": rec[:, K.R_F_MR].copy(),
+                              "v_rel": rec[:, K.R_V].copy(), "v_abs": rec[:, K.R_V_ABS].copy()})
+
+
+def replay_arrays(params: PlantParams, load_kg: float, a_base: np.ndarray, u: np.ndarray, fs: float,
+                  internal_hz: float = INTERNAL_HZ) -> np.ndarray:
+    """Open-loop trajectory (N x kernel.NR) of the model driven by ``a_base`` and ``u``."""
+    P = _prepare(params, load_kg, fs)
+    S = K.new_state(P, 1.0 / fs)
+    rec = np.empty((a_base.size, K.NR))
+    K.integrate(S, P, np.ascontiguousarray(a_base, dtype=float), np.ascontiguousarray(u, dtype=float),
+                1.0 / fs, substeps(fs, internal_hz), rec)
+    return rec
+
+
+def replay(params: PlantParams, run: MeasuredRun, internal_hz: float = INTERNAL_HZ) -> MeasuredRun:
+    """The model's run for a measured one: its ``a_base`` and its recorded ``u``
+    drive the model open loop from rest; same name, same sidecar (noted)."""
+    rec = replay_arrays(params, run.load_kg, run.a_base, run.u, run.fs, internal_hz)
+    out = np.column_stack([rec, run.u])
+    meta = dict(run.meta)
+    meta["notes"] = (f"seat-env replay of {run.name} through the model; " + str(run.meta.get("notes", ""))).strip()
+    result = _run_from_rec(run.name, run.a_base, out, run.fs, meta)
+    result.t = run.t.copy()
+    return result
