@@ -128,10 +128,11 @@ def calibrate(target_name: str, start: PlantParams, seeds: Sequence[int] = CAL_S
 def header(report: dict) -> str:
     tg = report["target"]
     rows = ", ".join(f"{r['rms_ms2']:.2f}: TFE {r['tfe']:.3f} s_tx {r['s_tx_mm']:.1f} mm" for r in report["results"])
-    what = ("Table 2 simulation column (55 kg, sky-hook)" if tg == "paper"
-            else "Table 3 passive column (90 kg, conventional passive damper)")
+    what = ("Table 2 simulation column (55 kg, sky-hook); Table 1 fixed" if tg == "paper"
+            else "Table 3 passive column (90 kg); frame, springs, stops' stiffness and friction of the paper\n"
+                 "preset; a conventional passive damper (a1 = b1 = b2 = 0) in place of the MR damper")
     return (f"seat-env plant preset '{tg}', calibrated by `seat-env calibrate --target {tg}`\n"
-            f"against {what}; Table 1 fixed. Free: {', '.join(report['free'])}.\n"
+            f"against {what}. Free: {', '.join(report['free'])}.\n"
             f"Nelder-Mead, {report['evaluations']} evaluations, seeds {report['seeds']}, "
             f"{report['duration_s']:g} s per run.\n"
             f"Calibration result (mean of those seeds): {rows}.\n"

@@ -152,8 +152,8 @@ def deriv(y, ab, u, P):
         e = x - xd
         g = P[P_GAP]
         rest = P[P_C] * xd + alpha * z + P[P_F0]
-        if e > g or e < -g:
-            ee = e - g if e > g else e + g
+        if g == 0.0 or e > g or e < -g:
+            ee = e - g if e > g else (e + g if e < -g else e)
             km = P[P_K_MOUNT]
             cm = P[P_C_MOUNT]
             vp = (km * ee + cm * v - rest) / (d + cm)

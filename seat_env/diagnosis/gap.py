@@ -1,0 +1,329 @@
+"""The gap between a model and measured runs, in one-third-octave bands.
+
+Spec ``diagnosis.md``, "Gap measure": for each run, the transmissibility
+``T(f) = |S_base,seat / S_base,base|`` (Welch, H1: Hann segments of
+:data:`SEG_S` s, 50 % overlap, each segment's mean removed, the first
+:data:`~seat_env.metrics.SKIP_S` s dropped) of the measurement and of the model
+*with the same segments*; ``|20 log10(T_model / T_meas)|`` averaged over the
+frequency bins of each one-third-octave band with centre 0.5-10 Hz; RMS over
+bands; mean over runs.
+
+Two details the spec leaves open, fixed here:
+
+* a bin counts only where the stand excites: its base auto-spectrum is at
+  least :data:`EXCITED_FRACTION` of the median base auto-spectrum over
+  0.5-10 Hz (the 0.5 and 10 Hz bands reach past the excitation band, where
+  T is the ratio of two noise floors);
+* a band holding no such bin (a run too short for its resolution) is left
+  out of the RMS.
+
+The spectra are computed here rather than through
+:func:`seat_env.metrics.transmissibility` so that the base's segment
+spectra are taken once per run and the fit only transforms the model's seat
+acceleration; ``tests/test_diagnosis.py`` checks both agree.
+
+The *noise floor* (:func:`noise_floor`) is the gap that a model exact but for
+the measurement's noise would still show: the per-bin spread of the paired
+difference ``dB(T_model) - dB(T_meas)`` under a delete-one-segment jackknife,
+turned into an expected absolute error ``sigma * sqrt(2/pi)`` and aggregated
+exactly like the gap.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from .. import metrics
+from ..params import PlantParams
+from ..plant import kernel as K
+from ..runs import MeasuredRun
+from ..simulate import substeps
+
+#: Welch segment length, s (0.1 Hz resolution: the 0.5 Hz band holds a bin).
+SEG_S = 10.0
+#: Start-up dropped before any spectrum, s (as for TFE).
+SKIP_S = metrics.SKIP_S
+#: A bin is "excited" where the base auto-spectrum is at least this share of its in-band median.
+EXCITED_FRACTION = 0.01
+#: Exact one-third-octave centres 10^(n/10), 0.5-10 Hz, and their nominal names (IEC 61260).
+CENTRES = metrics.third_octave_centres(0.5, 10.0)
+NOMINAL = (0.5, 0.63, 0.8, 1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0, 10.0)
+EDGES = np.column_stack([CENTRES * 10 ** (-1 / 20), CENTRES * 10 ** (1 / 20)])
+NB = CENTRES.size
+DB = 20.0 / math.log(10.0)
+_EPS = 1e-300
+
+
+def nominal_centre(j: int) -> float:
+    return float(NOMINAL[j])
+
+
+@dataclass
+class RunData:
+    """A measured run prepared for comparisons: its inputs, its measured
+    signals and the base's segment spectra (picklable, for worker processes)."""
+
+    name: str
+    fs: float
+    load_kg: float
+    controller: str
+    a_base: np.ndarray
+    u: np.ndarray
+    a_seat: np.ndarray
+    x_rel: np.ndarray
+    seg_s: float
+    nperseg: int
+    starts: np.ndarray          # segment start indices into the full signals
+    window: np.ndarray
+    f: np.ndarray               # bins kept (up to the top band edge)
+    Xb: np.ndarray              # (K, nf) base segment spectra
+    Sbb: np.ndarray             # (nf,) base auto-spectrum (unscaled mean |X|^2)
+    band_bins: list             # per band: indices into f of the excited bins
+    Ym: np.ndarray              # (K, nf) measured seat segment spectra
+    Tm: np.ndarray              # (nf,) measured transmissibility
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return self.a_base.size
+
+    @property
+    def duration_s(self) -> float:
+        return self.n / self.fs
+
+    @property
+    def rms_base(self) -> float:
+        return float(np.sqrt(np.mean(self.a_base ** 2)))
+
+    # -- spectra ------------------------------------------------------------
+    def seat_fft(self, a_seat: np.ndarray) -> np.ndarray:
+        return _segment_fft(a_seat, self.starts, self.nperseg, self.window, self.f.size)
+
+    def transmissibility(self, Y: np.ndarray) -> np.ndarray:
+        Sxy = np.mean(np.conj(self.Xb) * Y, axis=0)
+        return np.abs(Sxy) / np.maximum(self.Sbb, _EPS)
+
+    def db_error(self, a_seat_model: np.ndarray) -> np.ndarray:
+        """Per-bin ``20 log10(T_model / T_meas)`` (all kept bins)."""
+        Tmod = self.transmissibility(self.seat_fft(a_seat_model))
+        return DB * (np.log(np.maximum(Tmod, _EPS)) - np.log(np.maximum(self.Tm, _EPS)))
+
+
+def _segment_fft(a: np.ndarray, starts: np.ndarray, nper: int, window: np.ndarray, nf: int) -> np.ndarray:
+    idx = starts[:, None] + np.arange(nper)[None, :]
+    seg = np.asarray(a, dtype=float)[idx]
+    seg = seg - seg.mean(axis=1, keepdims=True)            # scipy's detrend='constant'
+    return np.fft.rfft(seg * window, axis=1)[:, :nf]
+
+
+def segment_plan(n: int, fs: float, seg_s: float = SEG_S, skip_s: float = SKIP_S) -> tuple[int, np.ndarray]:
+    """Welch segments (length, start indices) of a run of ``n`` samples: as
+    scipy.signal.welch with Hann, 50 % overlap, after dropping ``skip_s``.
+    A run shorter than two segments after the skip gets three segments of half
+    its length (coarser bins; the reader warns about such short runs)."""
+    n0 = int(round(skip_s * fs))
+    avail = n - n0
+    nper = int(min(avail, max(16, round(seg_s * fs))))
+    if avail < 2 * nper:
+        nper = max(16, avail // 2)
+    step = nper - nper // 2
+    k = 1 + (avail - nper) // step
+    return nper, n0 + step * np.arange(k)
+
+
+def prepare(run: MeasuredRun, seg_s: float = SEG_S) -> RunData:
+    fs = run.fs
+    n = run.a_base.size
+    nper, starts = segment_plan(n, fs, seg_s)
+    from scipy.signal import get_window
+
+    window = get_window("hann", nper)
+    df = fs / nper
+    nf = int(math.floor(EDGES[-1, 1] / df)) + 2
+    f = np.arange(nf) * df
+    Xb = _segment_fft(run.a_base, starts, nper, window, nf)
+    Sbb = np.mean(np.abs(Xb) ** 2, axis=0)
+    inband = (f >= 0.5) & (f <= 10.0)
+    ref = float(np.median(Sbb[inband])) if inband.any() else float(np.max(Sbb))
+    excited = Sbb >= EXCITED_FRACTION * ref
+    band_bins = [np.nonzero((f >= lo) & (f < hi) & excited)[0] for lo, hi in EDGES]
+    Ym = _segment_fft(run.a_seat, starts, nper, window, nf)
+    rd = RunData(name=run.name, fs=fs, load_kg=run.load_kg, controller=str(run.controller["type"]),
+                 a_base=np.ascontiguousarray(run.a_base, dtype=float),
+                 u=np.ascontiguousarray(run.u, dtype=float),
+                 a_seat=np.asarray(run.a_seat, dtype=float), x_rel=np.asarray(run.x_rel, dtype=float),
+                 seg_s=nper / fs, nperseg=nper, starts=starts, window=window, f=f, Xb=Xb, Sbb=Sbb,
+                 band_bins=band_bins, Ym=Ym, Tm=np.zeros(nf), meta=dict(run.meta))
+    rd.Tm = rd.transmissibility(Ym)
+    return rd
+
+
+# ------------------------------------------------------------------ band statistics
+
+def band_abs(rd: RunData, db: np.ndarray) -> np.ndarray:
+    """Mean |dB| over each band's bins (NaN for an empty band)."""
+    out = np.full(NB, np.nan)
+    for j, b in enumerate(rd.band_bins):
+        if b.size:
+            out[j] = float(np.mean(np.abs(db[b])))
+    return out
+
+
+def band_signed(rd: RunData, db: np.ndarray) -> np.ndarray:
+    out = np.full(NB, np.nan)
+    for j, b in enumerate(rd.band_bins):
+        if b.size:
+            out[j] = float(np.mean(db[b]))
+    return out
+
+
+def rms_bands(b: np.ndarray) -> float:
+    b = np.asarray(b, dtype=float)
+    ok = np.isfinite(b)
+    return float(np.sqrt(np.mean(b[ok] ** 2))) if ok.any() else float("nan")
+
+
+def run_gap(rd: RunData, a_seat_model: np.ndarray) -> float:
+    return rms_bands(band_abs(rd, rd.db_error(a_seat_model)))
+
+
+def residuals(rd: RunData, db: np.ndarray) -> np.ndarray:
+    """Per-bin dB errors weighted so that every band of the run weighs the same
+    (sum of squares = sum over bands of the band's mean squared dB error,
+    divided by the number of bands): the least-squares vector of one run."""
+    parts = []
+    nbands = sum(1 for b in rd.band_bins if b.size)
+    for b in rd.band_bins:
+        if b.size:
+            parts.append(db[b] / math.sqrt(b.size * max(nbands, 1)))
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
+# ------------------------------------------------------------------ the model's side
+
+def replay_many(params: PlantParams | Sequence[PlantParams], rds: Sequence[RunData]) -> list[np.ndarray]:
+    """The model's seat acceleration for every run (open loop, from rest),
+    plants batched per sample rate through :func:`kernel.integrate_batch`."""
+    plist = list(params) if isinstance(params, (list, tuple)) else [params] * len(rds)
+    return [r[:, K.R_A_SEAT] for r in replay_records(plist, rds)]
+
+
+def replay_records(plist: Sequence[PlantParams], rds: Sequence[RunData]) -> list[np.ndarray]:
+    out: list = [None] * len(rds)
+    groups: dict[float, list[int]] = {}
+    for i, rd in enumerate(rds):
+        groups.setdefault(round(rd.fs, 6), []).append(i)
+    for fs, idx in groups.items():
+        n = max(rds[i].n for i in idx)
+        P = np.stack([K.pack(plist[i], rds[i].load_kg) for i in idx])
+        A = np.zeros((len(idx), n))
+        U = np.zeros((len(idx), n))
+        for r, i in enumerate(idx):
+            A[r, :rds[i].n] = rds[i].a_base
+            U[r, :rds[i].n] = rds[i].u
+            if rds[i].n < n:                       # past the run's end: hold the last command
+                U[r, rds[i].n:] = rds[i].u[-1]
+        Ts = 1.0 / rds[idx[0]].fs
+        S = K.new_state(P, Ts)
+        rec = np.empty((len(idx), n, K.NR))
+        K.integrate_batch(S, P, A, U, Ts, substeps(rds[idx[0]].fs), rec)
+        for r, i in enumerate(idx):
+            out[i] = rec[r, :rds[i].n]
+    return out
+
+
+# ------------------------------------------------------------------ noise floor
+
+def jackknife_sd(rd: RunData, Y_model: np.ndarray) -> np.ndarray:
+    """Per-bin delete-one-segment jackknife standard error of the paired
+    difference ``dB(T_model) - dB(T_meas)`` (what the finite record and the
+    measurement's noise leave uncertain in the per-bin error)."""
+    Kseg = rd.Xb.shape[0]
+    if Kseg < 3:
+        return np.full(rd.f.size, np.nan)
+    cxm = np.conj(rd.Xb) * rd.Ym
+    cxy = np.conj(rd.Xb) * Y_model
+    pxx = np.abs(rd.Xb) ** 2
+    sm, sy, sx = cxm.sum(0), cxy.sum(0), pxx.sum(0)
+    loo = []
+    for k in range(Kseg):
+        tx = np.maximum(sx - pxx[k], _EPS)
+        tm = np.abs(sm - cxm[k]) / tx
+        ty = np.abs(sy - cxy[k]) / tx
+        loo.append(DB * (np.log(np.maximum(ty, _EPS)) - np.log(np.maximum(tm, _EPS))))
+    loo = np.array(loo)
+    var = (Kseg - 1) / Kseg * np.sum((loo - loo.mean(0)) ** 2, axis=0)
+    return np.sqrt(var)
+
+
+def band_floor(rd: RunData, Y_model: np.ndarray) -> np.ndarray:
+    """Expected mean |dB| per band of a model exact but for noise."""
+    sd = jackknife_sd(rd, Y_model) * math.sqrt(2.0 / math.pi)
+    out = np.full(NB, np.nan)
+    for j, b in enumerate(rd.band_bins):
+        if b.size:
+            out[j] = float(np.mean(sd[b]))
+    return out
+
+
+@dataclass
+class Comparison:
+    """A model against a set of runs: per-run band gaps, floors, criteria."""
+
+    names: list
+    band_abs: np.ndarray        # (runs, bands) mean |dB|
+    band_signed: np.ndarray     # (runs, bands)
+    band_floor: np.ndarray      # (runs, bands) noise floor
+    run_gap: np.ndarray         # (runs,)
+    run_floor: np.ndarray       # (runs,)
+    criteria: list              # per run: {"tfe":, "s_tx_mm":}
+    T_model: list               # per run: transmissibility on rd.f
+
+    @property
+    def gap(self) -> float:
+        return float(np.mean(self.run_gap)) if self.run_gap.size else float("nan")
+
+    @property
+    def floor(self) -> float:
+        return float(np.nanmean(self.run_floor)) if self.run_floor.size else float("nan")
+
+    def subset(self, idx: Sequence[int]) -> "Comparison":
+        idx = list(idx)
+        return Comparison([self.names[i] for i in idx], self.band_abs[idx], self.band_signed[idx],
+                          self.band_floor[idx], self.run_gap[idx], self.run_floor[idx],
+                          [self.criteria[i] for i in idx], [self.T_model[i] for i in idx])
+
+
+def compare(rds: Sequence[RunData], recs: Sequence[np.ndarray], with_criteria: bool = True) -> Comparison:
+    """Gap, floor and criteria of the model trajectories ``recs`` (kernel.R_* columns)."""
+    ba, bs, bf, rg, rf, cr, tm = [], [], [], [], [], [], []
+    for rd, rec in zip(rds, recs):
+        a = rec[:, K.R_A_SEAT]
+        Y = rd.seat_fft(a)
+        T = rd.transmissibility(Y)
+        db = DB * (np.log(np.maximum(T, _EPS)) - np.log(np.maximum(rd.Tm, _EPS)))
+        b_abs = band_abs(rd, db)
+        ba.append(b_abs)
+        bs.append(band_signed(rd, db))
+        fl = band_floor(rd, Y)
+        bf.append(fl)
+        rg.append(rms_bands(b_abs))
+        rf.append(rms_bands(fl))
+        tm.append(T)
+        if with_criteria:
+            c = metrics.criteria(rd.a_base, a, rec[:, K.R_X], rd.fs)
+            cr.append({"tfe": c.tfe, "s_tx_mm": c.s_tx_mm})
+        else:
+            cr.append({})
+    return Comparison([rd.name for rd in rds], np.array(ba).reshape(len(rds), NB),
+                      np.array(bs).reshape(len(rds), NB), np.array(bf).reshape(len(rds), NB),
+                      np.array(rg), np.array(rf), cr, tm)
+
+
+def measured_criteria(rd: RunData) -> dict:
+    c = metrics.criteria(rd.a_base, rd.a_seat, rd.x_rel, rd.fs)
+    return {"tfe": c.tfe, "s_tx_mm": c.s_tx_mm}

@@ -1,0 +1,125 @@
+"""Smoke tests of every command, as a user runs them, and their refusals."""
+
+import json
+
+import pytest
+
+from seat_env.runs import read_run
+
+from conftest import run_cli
+
+COMMANDS = ["simulate", "replay", "benchmark", "evaluate", "bench", "calibrate", "demo"]
+
+
+@pytest.mark.parametrize("cmd", COMMANDS)
+def test_help(cmd):
+    res = run_cli(cmd, "--help")
+    assert res.returncode == 0 and "usage: seat-env" in res.stdout
+
+
+def test_simulate_then_replay(tmp_path):
+    res = run_cli("simulate", "--plant", "paper", "--load", "55", "--controller", "skyhook", "--rms", "1.36",
+                  "--duration", "15", "--seed", "3", "--out", str(tmp_path / "sim"), "--name", "r")
+    assert res.returncode == 0, res.stderr
+    run = read_run(tmp_path / "sim" / "r")
+    assert run.controller["type"] == "skyhook" and run.duration_s == pytest.approx(15.0)
+    res = run_cli("replay", str(tmp_path / "sim" / "r.csv"), "--plant", "paper", "--out", str(tmp_path / "rep"))
+    assert res.returncode == 0, res.stderr
+    rep = read_run(tmp_path / "rep" / "r")
+    assert abs(rep.a_seat - run.a_seat).max() < 1e-6
+
+
+def test_simulate_with_effect_and_constant(tmp_path):
+    res = run_cli("simulate", "--load", "90", "--controller", "constant", "--u", "1.5", "--rms", "1.0",
+                  "--duration", "12", "--seed", "1", "--out", str(tmp_path), "--name", "c",
+                  "--effect", "human_body:body_mass_ratio=0.5,body_f_hz=3", "--effect", "control_delay")
+    assert res.returncode == 0, res.stderr
+    run = read_run(tmp_path / "c")
+    assert run.controller == {"type": "constant", "u": 1.5}
+    assert "human_body" not in json.dumps(run.meta["controller"])
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--controller", "pid"], "invalid choice"),
+    (["--rms", "-1"], "positive"),
+    (["--plant", "nope"], "no such plant"),
+    (["--effect", "warp:x=1"], "unknown effect"),
+    (["--effect", "control_delay:delay_s=abc"], "must be a number"),
+    (["--effect", "control_delay:speed=1"], "no parameter"),
+])
+def test_simulate_refusals(tmp_path, args, needle):
+    base = {"--load": "55", "--controller": "skyhook", "--rms": "1.0", "--duration": "12", "--seed": "1",
+            "--out": str(tmp_path / "o")}
+    argv = ["simulate"]
+    for k, v in base.items():
+        if k not in args:
+            argv += [k, v]
+    argv += args
+    res = run_cli(*argv)
+    assert res.returncode == 2 and needle in res.stderr
+    assert "Traceback" not in res.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_benchmark_paper_json(tmp_path):
+    out = tmp_path / "b.json"
+    res = run_cli("benchmark", "paper", "--json", str(out), "--seeds", "101", "--duration", "30")
+    assert res.returncode == 0, res.stderr
+    rows = json.loads(out.read_text())["rows"]
+    assert len(rows) == 12
+    assert {r["case"] for r in rows} == {"table2-sim", "table2-measured", "table3-passive", "table3-semiactive"}
+    need = {"case", "load_kg", "controller", "rms_ms2", "tfe", "s_tx_mm", "paper_tfe", "paper_s_tx_mm"}
+    assert all(need <= set(r) for r in rows)
+    assert "gap is expected" in res.stdout
+
+
+@pytest.mark.parametrize("agent", [["constant", "--u", "1.0"], ["skyhook"], ["skyhook", "--g-sky", "100"]])
+def test_evaluate(tmp_path, agent):
+    out = tmp_path / "e.json"
+    res = run_cli("evaluate", "--agent", *agent, "--load", "55", "--rms", "1.02,1.91", "--duration", "12",
+                  "--seed", "4", "--json", str(out))
+    assert res.returncode == 0, res.stderr
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["rms_ms2"] for r in rows] == [1.02, 1.91]
+    assert all({"rms_ms2", "tfe", "s_tx_mm", "mean_reward"} <= set(r) for r in rows)
+
+
+def test_evaluate_refusals(tmp_path):
+    res = run_cli("evaluate", "--agent", "missing.zip", "--load", "55", "--rms", "1", "--duration", "12",
+                  "--seed", "1", "--json", str(tmp_path / "x.json"))
+    assert res.returncode == 2 and "no such policy" in res.stderr and not (tmp_path / "x.json").exists()
+    res = run_cli("evaluate", "--agent", "skyhook", "--u", "2", "--load", "55", "--rms", "1", "--duration", "12",
+                  "--seed", "1")
+    assert res.returncode == 2 and "--u applies" in res.stderr
+    res = run_cli("evaluate", "--agent", "skyhook", "--load", "55", "--rms", "1,x", "--duration", "12", "--seed", "1")
+    assert res.returncode == 2
+
+
+def test_bench_speed_quick(tmp_path):
+    out = tmp_path / "s.json"
+    res = run_cli("bench", "speed", "--quick", "--json", str(out))
+    assert res.returncode == 0, res.stderr
+    data = json.loads(out.read_text())
+    assert data["env_step"]["raw"]["ratio"] > 0 and data["kernel_plant_steps_per_s"] > 0
+    assert data["first_step"]["torch_imported_by_seat_env"] is False
+    assert "Pendulum-v1" in res.stdout
+
+
+def test_calibrate_runs_and_writes_a_preset(tmp_path):
+    out = tmp_path / "cal.yaml"
+    res = run_cli("calibrate", "--target", "passive", "--out", str(out), "--seeds", "21", "--duration", "20",
+                  "--maxiter", "4")
+    assert res.returncode == 0, res.stderr
+    from seat_env.params import load_params
+
+    p = load_params(str(out))
+    assert p.a1 == 0 and "calibrated by" in out.read_text()
+    res = run_cli("calibrate", "--target", "paper", "--seeds", "101", "--maxiter", "2")
+    assert res.returncode == 2 and "benchmark" in res.stderr
+
+
+def test_demo(tmp_path):
+    res = run_cli("demo", "--out", str(tmp_path / "demo"))
+    assert res.returncode == 0, res.stderr
+    assert "table3-semiactive" in res.stdout
+    assert (tmp_path / "demo" / "benchmark-paper.json").exists()

@@ -1,0 +1,181 @@
+"""SeatSuspension-v0: API conformance, determinism, robustness, rewards, rendering."""
+
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import seat_env  # noqa: F401
+from seat_env.config import config_path
+from seat_env.env import SeatSuspensionEnv
+from seat_env.errors import InputError
+
+
+def test_gymnasium_env_checker():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("SeatSuspension-v0")
+    check_env(env.unwrapped, skip_render_check=False)
+
+
+def test_sb3_env_checker():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_checker import check_env
+
+    check_env(SeatSuspensionEnv(), warn=True)
+
+
+def test_registration_and_time_limit():
+    env = gym.make("SeatSuspension-v0")
+    assert env.spec.max_episode_steps == 3000
+    env.reset(seed=0)
+    steps, trunc = 0, False
+    while not trunc:
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        assert not term
+        steps += 1
+    assert steps == 3000
+
+
+def test_make_works_from_another_project_without_importing_seat_env(tmp_path):
+    code = ("import gymnasium as gym; env = gym.make('SeatSuspension-v0'); o, _ = env.reset(seed=1); "
+            "print(env.unwrapped.__class__.__name__, o.shape)")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert "SeatSuspensionEnv (6,)" in res.stdout
+
+
+def rollout(env, seed, n, actions):
+    obs, info = env.reset(seed=seed)
+    out = [obs]
+    rewards = []
+    for k in range(n):
+        obs, r, *_ = env.step(actions[k])
+        out.append(obs)
+        rewards.append(r)
+    return np.array(out), np.array(rewards), info
+
+
+def test_same_seed_same_episode_bit_for_bit():
+    acts = np.random.default_rng(0).uniform(0, 3, (300, 1)).astype(np.float32)
+    a = rollout(gym.make("SeatSuspension-v0"), 42, 300, acts)
+    b = rollout(gym.make("SeatSuspension-v0"), 42, 300, acts)
+    c = rollout(gym.make("SeatSuspension-v0"), 43, 300, acts)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) and a[2] == b[2]
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_episode_randomisation_and_reset_options():
+    env = SeatSuspensionEnv()
+    loads = {env.reset(seed=s)[1]["load_kg"] for s in range(20)}
+    assert min(loads) >= 55 and max(loads) <= 90 and len(loads) == 20
+    _, info = env.reset(seed=1, options={"load_kg": 70.0, "rms_ms2": 1.5})
+    assert info["load_kg"] == 70.0 and env.excitation().rms == pytest.approx(1.5)
+    fixed = SeatSuspensionEnv(load_kg=60.0, rms_ms2=1.0)
+    _, info = fixed.reset(seed=3)
+    assert info["load_kg"] == 60.0 and info["rms_ms2"] == 1.0
+    with pytest.raises(InputError, match="unknown option"):
+        env.reset(options={"mass": 3})
+
+
+def test_recorded_excitation_via_reset():
+    env = SeatSuspensionEnv(record=True)
+    a = np.sin(np.linspace(0, 60, 5001))
+    env.reset(seed=0, options={"a_base": a})
+    steps = 0
+    while True:
+        *_, trunc, _ = env.step(np.array([1.0], np.float32))
+        steps += 1
+        if trunc:
+            break
+    assert steps == 500
+    np.testing.assert_array_equal(env.trajectory()["a_base"], a)
+
+
+def test_actions_nan_inf_and_out_of_range():
+    env = SeatSuspensionEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(np.array([np.nan], np.float32))
+    _, _, _, _, info = env.step(np.array([np.inf]))
+    assert info["u_clipped"] and info["u_applied"] == pytest.approx(env.params.u_max)
+    _, _, _, _, info = env.step(np.array([-5.0]))
+    assert info["u_clipped"] and info["u_applied"] == env.params.u_min
+    _, _, _, _, info = env.step(np.array([0.5 * env.params.u_max]))
+    assert not info["u_clipped"]
+
+
+def test_reward_terms_in_info():
+    env = SeatSuspensionEnv(rms_ms2=2.0, load_kg=55.0, stop_penalty=1.0)
+    env.reset(seed=0)
+    seen_stop = False
+    for _ in range(1500):
+        _, r, _, _, info = env.step(np.array([0.0], np.float32))
+        assert r == pytest.approx(info["reward_wd"] + info["reward_stop"])
+        assert info["reward_wd"] <= 0 and info["reward_stop"] <= 0
+        seen_stop |= info["reward_stop"] < 0
+        assert seen_stop == seen_stop and (info["reward_stop"] < 0) <= info["stop_contact"]
+    assert seen_stop, "2 m/s^2 at 0 V should reach the stops"
+
+
+def test_a_million_random_actions_do_not_blow_up():
+    env = SeatSuspensionEnv(rms_ms2=(0.8, 2.0))
+    rng = np.random.default_rng(1)
+    lo, hi = env.action_space.low[0], env.action_space.high[0]
+    actions = rng.uniform(lo, hi, (1_000_000, 1)).astype(np.float32)
+    env.reset(seed=0)
+    worst = 0.0
+    for k in range(actions.shape[0]):
+        obs, r, term, trunc, _ = env.step(actions[k])
+        if not (r == r and r > -1e5):
+            pytest.fail(f"reward {r} at step {k}")
+        worst = max(worst, abs(float(obs[2])))
+        if trunc:
+            env.reset()
+    assert np.all(np.isfinite(obs)) and worst < 0.1
+
+
+def test_render_rgb_array():
+    env = SeatSuspensionEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    for _ in range(50):
+        env.step(env.action_space.sample())
+    img = env.render()
+    assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3 and img.std() > 0
+
+
+def test_effects_through_make():
+    env = gym.make("SeatSuspension-v0", effects={"control_delay": {"delay_s": 0.04}})
+    assert env.unwrapped.params.delay_s == 0.04
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    with pytest.raises(InputError, match="unknown effect"):
+        gym.make("SeatSuspension-v0", effects={"warp_drive": {}})
+
+
+def test_env_defaults_match_configs_env_default_yaml():
+    import inspect
+
+    cfg = yaml.safe_load(config_path("env", "default").read_text())
+    sig = inspect.signature(SeatSuspensionEnv.__init__)
+    for key, value in cfg.items():
+        default = sig.parameters[key].default
+        assert (list(default) if isinstance(default, tuple) else default) == value, key
+
+
+def test_bad_env_settings():
+    with pytest.raises(InputError):
+        SeatSuspensionEnv(control_hz=300.0)
+    with pytest.raises(InputError):
+        SeatSuspensionEnv(load_kg=(90.0, 55.0))
+    with pytest.raises(InputError):
+        SeatSuspensionEnv(plant="no-such-plant")
+
+
+def test_import_is_light():
+    code = "import sys, seat_env; print(int('torch' in sys.modules), int('numba' in sys.modules))"
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.stdout.split() == ["0", "0"], res.stdout + res.stderr

@@ -1,0 +1,164 @@
+"""The kernel against closed forms and the spec."""
+
+import numpy as np
+import pytest
+
+from seat_env.excitation import white_noise
+from seat_env.metrics import tfe
+from seat_env.params import PlantParams
+from seat_env.plant import kernel as K
+from seat_env.simulate import Controller, Setup, replay_arrays, rollout_criteria
+
+from conftest import sine_response
+
+FREQS = [0.5, 0.8, 1.0, 1.6, 2.5, 4.0, 6.3, 10.0]
+FS = 1000.0
+
+
+def linear_params(**kw) -> PlantParams:
+    """Bouc-Wen and friction off (alpha = 0), stops out of reach, constant current."""
+    base = dict(f_coulomb=0.0, c_friction=0.0, b0=0.0, b1=0.0, b2=0.0, x_stop=10.0, a1=40.0, a0=900.0)
+    base.update(kw)
+    return PlantParams(**base)
+
+
+def sine_transmissibility(params, load, f, u=0.0, periods=12):
+    n = int(round(periods / f * FS))
+    t = np.arange(n) / FS
+    a = 0.5 * np.sin(2 * np.pi * f * t)
+    rec = replay_arrays(params, load, a, np.full(n, u), FS)
+    keep = t > t[-1] / 2
+    return sine_response(rec[keep, K.R_A_SEAT], t[keep], f) / sine_response(a[keep], t[keep], f)
+
+
+@pytest.mark.parametrize("u", [0.0, 2.0])
+def test_one_dof_transmissibility(u):
+    p = linear_params()
+    load = 55.0
+    m = p.m_frame + load
+    k = p.k_spring + p.c
+    i = p.k_mr * u
+    d = p.a1 * i + p.a0
+    for f in FREQS:
+        w = 2 * np.pi * f
+        exact = (k + 1j * w * d) / (k - m * w * w + 1j * w * d)
+        got = sine_transmissibility(p, load, f, u)
+        assert abs(got) == pytest.approx(abs(exact), rel=0.01), f"{f} Hz"
+        assert abs(got - exact) < 0.01 * abs(exact)
+
+
+def test_body_mode_transmissibility():
+    p = linear_params(body_mass_ratio=0.6, body_f_hz=3.0, body_zeta=0.3)
+    load = 80.0
+    m_b = 0.6 * load
+    m_s = p.m_frame + load - m_b
+    wb = 2 * np.pi * 3.0
+    kb, cb = m_b * wb * wb, 2 * 0.3 * m_b * wb
+    k, d = p.k_spring + p.c, p.a0
+    for f in FREQS:
+        s = 2j * np.pi * f
+        zb = kb + cb * s                          # body coupling impedance (force per displacement)
+        body = zb / (m_b * s * s + zb)            # body / seat absolute motion
+        exact = (k + d * s) / (m_s * s * s + k + d * s + zb * (1 - body))
+        assert abs(sine_transmissibility(p, load, f)) == pytest.approx(abs(exact), rel=0.01), f"{f} Hz"
+
+
+def test_mount_compliance_transmissibility():
+    p = linear_params(k_mount=4e4, c_mount=80.0)
+    load = 55.0
+    m = p.m_frame + load
+    for f in FREQS:
+        s = 2j * np.pi * f
+        zd = p.a0 * s + p.c                        # damper (Kelvin-Voigt, alpha = 0)
+        zm = p.k_mount + p.c_mount * s             # bushing
+        zs = zd * zm / (zd + zm)
+        exact = (p.k_spring + zs) / (m * s * s + p.k_spring + zs)
+        assert abs(sine_transmissibility(p, load, f)) == pytest.approx(abs(exact), rel=0.01), f"{f} Hz"
+
+
+def test_control_delay_shifts_the_current():
+    fs, tau = 1000.0, 0.0237
+    p = PlantParams(delay_s=tau)
+    n = 400
+    u = np.zeros(n)
+    u[100:] = 2.0
+    rec = replay_arrays(p, 55.0, np.zeros(n), u, fs, internal_hz=8000)
+    t = np.arange(n) / fs
+    t_on = 0.1 + tau
+    exact = np.where(t > t_on, p.k_mr * 2.0 * (1 - np.exp(-(t - t_on) / p.t_mr)), 0.0)
+    np.testing.assert_allclose(rec[:, K.R_I], exact, atol=2e-3)
+
+
+def test_current_lag_eq5():
+    p = PlantParams()
+    n = 200
+    u = np.full(n, 3.0)
+    rec = replay_arrays(p, 55.0, np.zeros(n), u, 1000.0)
+    t = np.arange(n) / 1000.0
+    np.testing.assert_allclose(rec[:, K.R_I], p.k_mr * 3.0 * (1 - np.exp(-t / p.t_mr)), atol=1e-6)
+
+
+def test_bouc_wen_saturates_at_its_theoretical_level():
+    # constant relative velocity: z -> delta / (beta + gamma)
+    p = PlantParams()
+    P = K.pack(p, 55.0)
+    y = (0.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    z = 0.0
+    for _ in range(20000):
+        dz = p.delta * 0.1 - p.beta * 0.1 * abs(z) - p.gamma * z * 0.1
+        z += 1e-4 * dz
+    assert z == pytest.approx(p.delta / (p.beta + p.gamma), rel=1e-3)
+    (dy, _, _) = K.deriv(y[:2] + (z,) + y[3:], 0.0, 0.0, P)
+    assert abs(dy[2]) < 1e-6
+
+
+def test_forces_follow_the_spec_table():
+    p = PlantParams(f_coulomb=30.0, v_friction=0.01, c_friction=100.0, x_stop=0.01, k_stop=1e5, c_stop=200.0)
+    P = K.pack(p, 50.0)
+    m = p.m_frame + 50.0
+    x, v, z, i = 0.012, 0.05, 0.4, 0.5
+    (dy, a_seat, f_mr) = K.deriv((x, v, z, i, 0.0, 0.0, 0.0, 0.0, 0.0), 0.7, 1.0, P)
+    d = p.a1 * i + p.a0
+    alpha = p.b2 * i * i + p.b1 * i + p.b0
+    f_mr_exact = d * v + p.c * x + alpha * z + p.f0
+    f = -p.k_spring * x - (p.k_stop * (x - p.x_stop) + p.c_stop * v) \
+        - (p.f_coulomb * np.tanh(v / p.v_friction) + p.c_friction * v) - f_mr_exact
+    assert f_mr == pytest.approx(f_mr_exact, rel=1e-12)
+    assert a_seat == pytest.approx(f / m, rel=1e-7)
+    assert dy[1] == pytest.approx(f / m - 0.7, rel=1e-7)
+    assert dy[2] == pytest.approx(p.delta * v - p.beta * v * abs(z) - p.gamma * z * abs(v), rel=1e-12)
+    assert dy[3] == pytest.approx((p.k_mr * 1.0 - i) / p.t_mr, rel=1e-12)
+
+
+def test_fast_tanh_is_tanh():
+    x = np.linspace(-30, 30, 200001)
+    approx = np.array([K.tanh_fast(v) for v in x[::50]])
+    np.testing.assert_allclose(approx, np.tanh(x[::50]), atol=4e-8)
+
+
+def test_halving_the_step_changes_tfe_by_less_than_0_2_percent(paper):
+    a = [white_noise(r, 60.0, FS, seed=9).a_base for r in (1.02, 1.91)]
+    ctrl = [Controller("skyhook")] * 2
+    coarse = rollout_criteria(paper, [55.0, 55.0], a, ctrl, Setup(fs=FS, internal_hz=2000.0))
+    fine = rollout_criteria(paper, [55.0, 55.0], a, ctrl, Setup(fs=FS, internal_hz=4000.0))
+    for c, f in zip(coarse, fine):
+        assert abs(c.tfe / f.tfe - 1) < 0.002
+        assert abs(c.s_tx_mm / f.s_tx_mm - 1) < 0.002
+
+
+def test_batch_equals_single(paper):
+    a = white_noise(1.36, 20.0, FS, seed=4).a_base
+    u = np.full(a.size, 1.5)
+    single = replay_arrays(paper, 70.0, a, u, FS)
+    P = np.stack([K.pack(paper, 70.0)] * 3)
+    S = K.new_state(P, 1 / FS)
+    rec = np.zeros((3, a.size, K.NR))
+    K.integrate_batch(S, P, np.stack([a] * 3), np.stack([u] * 3), 1 / FS, 2, rec)
+    for r in rec:
+        assert np.array_equal(r, single)
+
+
+def test_stops_hold_the_stroke(paper):
+    (c,) = rollout_criteria(paper, [90.0], [white_noise(2.5, 60.0, FS, seed=1).a_base],
+                            [Controller("constant", u=0.0)], Setup(fs=FS))
+    assert c.s_tx_mm < 2 * paper.x_stop * 1e3 + 15.0
