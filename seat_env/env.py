@@ -9,7 +9,7 @@ this class only wires defaults, randomises episodes and keeps the books.
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -30,6 +30,13 @@ from .simulate import (INTERNAL_HZ, NREC, R_U, ST_CONTACT, ST_U, ST_X_MAX, ST_X_
                        substeps, workspace_size, workspace_views)
 
 Range = float | tuple[float, float]
+
+
+class Episode(NamedTuple):
+    load_kg: float
+    rms_ms2: float
+    excitation_seed: int
+    a_base: np.ndarray | None
 
 _RESET_OPTIONS = ("load_kg", "rms_ms2", "a_base", "excitation_seed")
 
@@ -156,28 +163,37 @@ class SeatSuspensionEnv(gym.Env):
         self._rec = np.zeros((0, NREC))
 
     # ------------------------------------------------------------------ episode
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
+    def draw_episode(self, rng: np.random.Generator, options: Mapping | None) -> "Episode":
+        """Load, intensity and excitation seed of a new episode (``options`` fix them);
+        the single env and the vector env draw through this one function."""
         options = dict(options or {})
         unknown = sorted(set(options) - set(_RESET_OPTIONS))
         if unknown:
             raise InputError(f"reset: unknown option {unknown[0]!r} (known: {', '.join(_RESET_OPTIONS)})")
-        rng = self.np_random
         lo, hi = self.load_range
-        self.load_kg = float(options["load_kg"]) if "load_kg" in options else float(rng.uniform(lo, hi))
+        load = float(options["load_kg"]) if "load_kg" in options else float(rng.uniform(lo, hi))
         lo, hi = self.rms_range
-        self.rms_ms2 = float(options["rms_ms2"]) if "rms_ms2" in options else float(rng.uniform(lo, hi))
+        rms = float(options["rms_ms2"]) if "rms_ms2" in options else float(rng.uniform(lo, hi))
         exc_seed = int(options.get("excitation_seed", rng.integers(2 ** 63 - 1)))
+        if not (math.isfinite(load) and load >= 0.0):
+            raise InputError(f"reset: load_kg must be a non-negative number, got {options.get('load_kg')!r}")
+        if not (math.isfinite(rms) and rms > 0.0):
+            raise InputError(f"reset: rms_ms2 must be positive, got {options.get('rms_ms2')!r}")
+        a_base = None
         if "a_base" in options:
-            a = np.asarray(options["a_base"], dtype=float)
-            if a.ndim != 1 or a.size < self.samples_per_step + 1 or not np.all(np.isfinite(a)):
+            a_base = np.array(options["a_base"], dtype=float)
+            if a_base.ndim != 1 or a_base.size < self.samples_per_step + 1 or not np.all(np.isfinite(a_base)):
                 raise InputError("reset: a_base must be a finite 1-D signal longer than one control step")
-            self._a_base = a.copy()
-            self.rms_ms2 = float(np.sqrt(np.mean(a ** 2)))
-        else:
-            exc = white_noise(self.rms_ms2, self.n_samples / self.sample_hz, self.sample_hz, seed=exc_seed,
-                              band_hz=self.band_hz)
-            self._a_base = exc.a_base
+            rms = float(np.sqrt(np.mean(a_base ** 2)))
+        return Episode(load, rms, exc_seed, a_base)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        ep = self.draw_episode(self.np_random, options)
+        self.load_kg, self.rms_ms2, exc_seed = ep.load_kg, ep.rms_ms2, ep.excitation_seed
+        self._a_base = ep.a_base if ep.a_base is not None else white_noise(
+            self.rms_ms2, self.n_samples / self.sample_hz, self.sample_hz, seed=exc_seed,
+            band_hz=self.band_hz).a_base
         try:
             self._views["P"][:] = K.pack(self.params, self.load_kg)
         except ValueError as exc:

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import fft as sp_fft
 
 from .errors import InputError
 
@@ -44,28 +45,18 @@ class Excitation:
 
 
 def _smoothstep(t: np.ndarray, ramp_s: float):
-    """Quintic fade-in w(t) and its first two derivatives."""
-    if ramp_s <= 0:
-        one = np.ones_like(t)
-        return one, 0 * one, 0 * one
-    tau = np.clip(t / ramp_s, 0.0, 1.0)
-    inside = (t < ramp_s).astype(float)
+    """Quintic fade-in w(t) on ``0 <= t < ramp_s`` and its first two derivatives."""
+    tau = t / ramp_s
     w = tau ** 3 * (10 - 15 * tau + 6 * tau ** 2)
-    dw = 30 * tau ** 2 * (1 - tau) ** 2 / ramp_s * inside
-    ddw = 60 * tau * (1 - tau) * (1 - 2 * tau) / ramp_s ** 2 * inside
+    dw = 30 * tau ** 2 * (1 - tau) ** 2 / ramp_s
+    ddw = 60 * tau * (1 - tau) * (1 - 2 * tau) / ramp_s ** 2
     return w, dw, ddw
 
 
-def white_noise(rms_ms2: float, duration_s: float, fs: float = 1000.0, seed: int | None = 0,
-                band_hz: tuple[float, float] = PAPER_BAND_HZ, ramp_s: float = 1.0,
-                max_stroke_m: float | None = None) -> Excitation:
-    """Band-limited white-noise base acceleration of RMS exactly ``rms_ms2``.
-
-    ``max_stroke_m``, when given, is the stand's displacement limit (+-): a signal
-    that would exceed it is refused rather than clipped.
-    """
+def _check(rms_ms2, duration_s: float, fs: float, band_hz) -> tuple[int, float, float]:
     lo, hi = float(band_hz[0]), float(band_hz[1])
-    if not (np.isfinite(rms_ms2) and rms_ms2 > 0):
+    rms = np.atleast_1d(np.asarray(rms_ms2, dtype=float))
+    if not (np.all(np.isfinite(rms)) and np.all(rms > 0)):
         raise InputError(f"excitation: RMS must be a positive number, got {rms_ms2!r}")
     if not (np.isfinite(duration_s) and duration_s > 0):
         raise InputError(f"excitation: duration must be positive, got {duration_s!r} s")
@@ -76,28 +67,64 @@ def white_noise(rms_ms2: float, duration_s: float, fs: float = 1000.0, seed: int
     n = int(round(duration_s * fs))
     if n * lo / fs < 1.0:
         raise InputError(f"excitation: {duration_s} s is too short for a band starting at {lo} Hz")
-    rng = np.random.default_rng(seed)
-    f = np.fft.rfftfreq(n, 1.0 / fs)
+    return n, lo, hi
+
+
+def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPER_BAND_HZ,
+                      ramp_s: float = 1.0, with_motion: bool = False):
+    """Rows of :func:`white_noise` (one per seed, RMS per row) in one batched FFT.
+
+    Returns ``a`` (B x n), or ``(a, v, q)`` with ``with_motion``; row ``b`` equals
+    ``white_noise(rms_ms2[b], duration_s, fs, seeds[b], ...)`` bit for bit."""
+    n, lo, hi = _check(rms_ms2, duration_s, fs, band_hz)
+    seeds = list(seeds)
+    rms = np.broadcast_to(np.asarray(rms_ms2, dtype=float), (len(seeds),))
+    n_fft = sp_fft.next_fast_len(n, real=True)  # synthesised on a fast FFT length, then cut to n
+    f = np.fft.rfftfreq(n_fft, 1.0 / fs)
     in_band = (f >= lo) & (f <= hi)
     w = 2 * np.pi * f[in_band]
-    spec_a = np.zeros(f.size, dtype=complex)
-    spec_a[in_band] = np.exp(2j * np.pi * rng.random(int(in_band.sum())))
-    spec_q = np.zeros_like(spec_a)
-    spec_v = np.zeros_like(spec_a)
-    spec_q[in_band] = -spec_a[in_band] / w ** 2
-    spec_v[in_band] = spec_a[in_band] / (1j * w)
-    q0, v0, a0 = (np.fft.irfft(s, n) for s in (spec_q, spec_v, spec_a))
-    t = np.arange(n) / fs
-    win, dwin, ddwin = _smoothstep(t, ramp_s)
-    q = win * q0
-    v = dwin * q0 + win * v0
-    a = ddwin * q0 + 2 * dwin * v0 + win * a0
-    scale = rms_ms2 / np.sqrt(np.mean(a ** 2))
-    q, v, a = q * scale, v * scale, a * scale
+    phases = np.stack([np.random.default_rng(s).random(int(in_band.sum())) for s in seeds])
+    spec_a = np.zeros((len(seeds), f.size), dtype=complex)
+    spec_a[:, in_band] = np.exp(2j * np.pi * phases)
+    a = sp_fft.irfft(spec_a, n_fft, axis=-1, workers=-1)[:, :n]
+    need_motion = with_motion or ramp_s > 0
+    if need_motion:
+        spec_q = np.zeros_like(spec_a)
+        spec_v = np.zeros_like(spec_a)
+        spec_q[:, in_band] = -spec_a[:, in_band] / w ** 2
+        spec_v[:, in_band] = spec_a[:, in_band] / (1j * w)
+        q = sp_fft.irfft(spec_q, n_fft, axis=-1, workers=-1)[:, :n]
+        v = sp_fft.irfft(spec_v, n_fft, axis=-1, workers=-1)[:, :n]
+    if ramp_s > 0:
+        m = min(n, int(np.ceil(ramp_s * fs)))
+        t = np.arange(m) / fs
+        win, dwin, ddwin = _smoothstep(t, ramp_s)
+        q0, v0, a0 = q[:, :m].copy(), v[:, :m].copy(), a[:, :m].copy()
+        q[:, :m] = win * q0
+        v[:, :m] = dwin * q0 + win * v0
+        a[:, :m] = ddwin * q0 + 2 * dwin * v0 + win * a0
+    scale = (rms / np.sqrt(np.mean(a ** 2, axis=-1)))[:, None]
+    a = a * scale
+    if not with_motion:
+        return a
+    return a, v * scale, q * scale
+
+
+def white_noise(rms_ms2: float, duration_s: float, fs: float = 1000.0, seed: int | None = 0,
+                band_hz: tuple[float, float] = PAPER_BAND_HZ, ramp_s: float = 1.0,
+                max_stroke_m: float | None = None) -> Excitation:
+    """Band-limited white-noise base acceleration of RMS exactly ``rms_ms2``.
+
+    ``max_stroke_m``, when given, is the stand's displacement limit (+-): a signal
+    that would exceed it is refused rather than clipped.
+    """
+    if isinstance(rms_ms2, (list, tuple, np.ndarray)):
+        raise InputError("excitation: one RMS value expected (use white_noise_batch for several)")
+    a, v, q = white_noise_batch([rms_ms2], duration_s, fs, [seed], band_hz, ramp_s, with_motion=True)
     if max_stroke_m is not None and np.max(np.abs(q)) > max_stroke_m:
         raise InputError(f"excitation: base displacement reaches {np.max(np.abs(q)) * 1e3:.1f} mm, "
                          f"beyond the stand's +-{max_stroke_m * 1e3:.1f} mm")
-    return Excitation(fs=float(fs), a_base=a, v_base=v, q_base=q)
+    return Excitation(fs=float(fs), a_base=a[0], v_base=v[0], q_base=q[0])
 
 
 def recorded(a_base, fs: float) -> Excitation:

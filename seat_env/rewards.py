@@ -30,6 +30,13 @@ class WdReward:
         if not (self.stop_penalty >= 0.0):
             raise ValueError(f"stop_penalty must be >= 0, got {self.stop_penalty!r}")
 
+    def batch(self, stats):
+        """The same for a batch: ``stats`` (N x NST) -> three arrays."""
+        n = stats[:, ST_N]
+        r_wd = -stats[:, ST_SUM_AW2] / n
+        r_stop = -self.stop_penalty * stats[:, ST_DEPTH2] * 1e6 / n
+        return r_wd + r_stop, r_wd, r_stop
+
     def __call__(self, stats) -> tuple[float, float, float]:
         n = stats[ST_N]
         r_wd = -stats[ST_SUM_AW2] / n

@@ -184,8 +184,16 @@ def env_reset(W, a_base, out, rec):
 
 @njit(cache=True, fastmath={"contract", "arcp", "nsz"}, parallel=True)
 def env_step_batch(W, a_base, out, u, active):
-    """:func:`env_step` for every row ``b`` of ``W`` with ``active[b]``."""
+    """:func:`env_step` for every row ``b`` of ``W`` with ``active[b]``, in threads."""
     for b in prange(W.shape[0]):
+        if active[b]:
+            env_step(W[b], a_base[b], out[b], u[b])
+
+
+@njit(**_HOT)
+def env_step_batch_serial(W, a_base, out, u, active):
+    """:func:`env_step_batch` on the calling thread (cheaper for small batches)."""
+    for b in range(W.shape[0]):
         if active[b]:
             env_step(W[b], a_base[b], out[b], u[b])
 

@@ -123,11 +123,71 @@ def first_step_time() -> dict:
             "torch_imported_after_first_step": bool(int(torch_after))}
 
 
+def vector_rates(window_s: float, sizes=(1, 16, 256, 1024), sync_sizes=(16, 64)) -> dict:
+    """Env-steps/s of the native vector env at several N, against the bare batched
+    kernel (RK4 plant steps/s on the same threads) and Gymnasium's SyncVectorEnv."""
+    import gymnasium as gym
+
+    import seat_env  # noqa: F401
+    from ..params import load_params
+    from ..plant import kernel as K
+    from ..vector import SeatSuspensionVectorEnv
+
+    out: dict = {"native": {}, "sync": {}}
+    P1 = K.pack(load_params("paper"), 55.0)
+    for n in sizes:
+        venv = SeatSuspensionVectorEnv(n)
+        venv.reset(seed=0)
+        rk4_per_step = venv.template.samples_per_step * venv.template.n_sub
+        actions = np.full((n, 1), 2.0, dtype=np.float32)
+        chunk = max(1, 2000 // n)
+
+        def run(venv=venv, actions=actions, chunk=chunk, n=n) -> int:
+            for _ in range(chunk):
+                venv.step(actions)
+            return chunk * n
+
+        run()
+        P = np.tile(P1, (n, 1))
+        S = K.new_state(P, 1e-3)
+        m = max(1, 2_000_000 // n)
+
+        def bare(S=S, P=P, m=m, n=n) -> int:
+            S[:] = 0.0
+            S[:, K.S_V] = 0.05
+            K.rk4_steps_batch(S, P, 0.3, 2.0, 5e-4, m)
+            return m * n
+
+        bare()
+        env_r, bare_r = [], []
+        for _ in range(3):
+            env_r.append(_rate(run, window_s))
+            bare_r.append(_rate(bare, window_s))
+        e, b = statistics.median(env_r), statistics.median(bare_r)
+        out["native"][n] = {"env_steps_per_s": e, "rk4_per_env_step": rk4_per_step,
+                            "plant_steps_per_s": e * rk4_per_step, "bare_batched_plant_steps_per_s": b,
+                            "fraction_of_bare": e * rk4_per_step / b}
+    for n in sync_sizes:
+        sync = gym.make_vec("SeatSuspension-v0", num_envs=n, vectorization_mode="sync")
+        sync.reset(seed=0)
+        actions = np.full((n, 1), 2.0, dtype=np.float32)
+
+        def run_sync(sync=sync, actions=actions, n=n) -> int:
+            for _ in range(20):
+                sync.step(actions)
+            return 20 * n
+
+        run_sync()
+        out["sync"][n] = {"env_steps_per_s": _rate(run_sync, window_s)}
+    return out
+
+
 def run_speed(quick: bool = False) -> dict:
     window = 0.3 if quick else 1.0
     rounds = 3 if quick else 5
     result = {"env_step": env_step_rates(rounds, window), "kernel_plant_steps_per_s": kernel_rate(window),
-              "replay_60s_1khz": replay_time(5 if quick else 20), "first_step": first_step_time()}
+              "replay_60s_1khz": replay_time(5 if quick else 20), "first_step": first_step_time(),
+              "vector": vector_rates(window, sizes=(1, 16, 256) if quick else (1, 16, 256, 1024))}
     return result
 
 
@@ -148,4 +208,13 @@ def format_speed(r: dict) -> str:
     lines.append(f"import + first step, fresh process: {fs['import_first_step_s']:.2f} s "
                  f"(process wall {fs['process_wall_s']:.2f} s; goal < 3 s); torch imported by seat_env: "
                  f"{'yes' if fs['torch_imported_by_seat_env'] else 'no'}")
+    v = r["vector"]
+    for n, e in v["native"].items():
+        lines.append(f"vector env N={n:>4}: {e['env_steps_per_s']:>12,.0f} env-steps/s = "
+                     f"{e['plant_steps_per_s']:>13,.0f} RK4 plant steps/s, {100 * e['fraction_of_bare']:.0f} % of the "
+                     f"bare batched kernel ({e['bare_batched_plant_steps_per_s']:,.0f}/s; goal at N=256 >= 70 %)")
+    best = max(v["native"].values(), key=lambda e: e["env_steps_per_s"])["env_steps_per_s"]
+    for n, e in v["sync"].items():
+        lines.append(f"SyncVectorEnv N={n:>3}: {e['env_steps_per_s']:>10,.0f} env-steps/s "
+                     f"(native best is {best / e['env_steps_per_s']:.1f}x)")
     return "\n".join(lines)

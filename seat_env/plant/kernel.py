@@ -26,9 +26,16 @@ one entry per sample. Batched kernels take ``S`` and ``P`` with one row per plan
 from __future__ import annotations
 
 import math
+import os
 
+import numba
 import numpy as np
 from numba import njit, prange
+
+# The batched kernels launch threads at every call; OpenMP's barrier stalls for
+# milliseconds on a loaded machine, numba's own workqueue does not.
+if "NUMBA_THREADING_LAYER" not in os.environ and numba.config.THREADING_LAYER == "default":
+    numba.config.THREADING_LAYER = "workqueue"
 
 # Floating-point contraction and reciprocal multiplication only: NaN/inf keep
 # their IEEE meaning (the voltage clip relies on it).
@@ -331,3 +338,10 @@ def rk4_steps(S, P, ab, u, h, n):
     for _ in range(n):
         y, k1, _, _ = rk4_step(y, k1, ab, ab, u, h, P)
     store_y(S, y)
+
+
+@njit(cache=True, fastmath=_FM, parallel=True)
+def rk4_steps_batch(S, P, ab, u, h, n):
+    """:func:`rk4_steps` for every row of ``S`` and ``P`` in parallel threads."""
+    for b in prange(S.shape[0]):
+        rk4_steps(S[b], P[b], ab, u, h, n)

@@ -1,0 +1,97 @@
+"""Stable-Baselines3 over the native vector env (imports SB3; ``seat_env`` itself does not)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+from .vector import SeatSuspensionVectorEnv
+
+
+class SB3VecEnv(VecEnv):
+    """Stable-Baselines3 ``VecEnv`` over :class:`SeatSuspensionVectorEnv` (same-step
+    autoreset, ``terminal_observation`` and ``TimeLimit.truncated`` in the infos).
+
+    ``rescale_actions``: the policy acts in [-1, 1], mapped linearly onto
+    [u_min, u_max] volts (SB3's recommendation); the env itself stays in volts.
+    ``obs_scale``: observations are divided by it (a fixed, stateless normalisation).
+    """
+
+    def __init__(self, venv: SeatSuspensionVectorEnv, rescale_actions: bool = True,
+                 obs_scale: np.ndarray | None = None):
+        from gymnasium.vector import AutoresetMode
+
+        if venv.metadata["autoreset_mode"] is not AutoresetMode.SAME_STEP:
+            raise ValueError("SB3VecEnv needs a vector env built with autoreset_mode='same_step'")
+        self.venv = venv
+        self.rescale = rescale_actions
+        self._lo, self._hi = venv.params.u_min, venv.params.u_max
+        obs_space = venv.single_observation_space
+        self.obs_scale = None if obs_scale is None else np.asarray(obs_scale, dtype=np.float32)
+        if self.obs_scale is not None:
+            obs_space = gym.spaces.Box(obs_space.low / self.obs_scale, obs_space.high / self.obs_scale,
+                                       dtype=np.float32)
+        act_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32) if rescale_actions else venv.single_action_space
+        super().__init__(venv.num_envs, obs_space, act_space)
+        self._actions = np.zeros((venv.num_envs, 1))
+        self._seed: int | None = None
+
+    def _obs(self, obs):
+        return obs if self.obs_scale is None else obs / self.obs_scale
+
+    def volts(self, actions) -> np.ndarray:
+        a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
+        if self.rescale:
+            a = self._lo + (np.clip(a, -1.0, 1.0) + 1.0) * 0.5 * (self._hi - self._lo)
+        return a
+
+    def reset(self):
+        obs, _ = self.venv.reset(seed=self._seed)
+        self._seed = None
+        return self._obs(obs)
+
+    def step_async(self, actions):
+        self._actions = self.volts(actions)
+
+    def step_wait(self):
+        obs, rew, term, trunc, info = self.venv.step(self._actions)
+        dones = term | trunc
+        infos = [{"reward_wd": float(info["reward_wd"][i]), "reward_stop": float(info["reward_stop"][i]),
+                  "stop_contact": bool(info["stop_contact"][i])} for i in range(self.num_envs)]
+        for i in np.flatnonzero(dones):
+            infos[i]["terminal_observation"] = self._obs(info["final_obs"][i])
+            infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+        return self._obs(obs), rew.astype(np.float32), dones, infos
+
+    def seed(self, seed=None):
+        self._seed = seed
+        return [None if seed is None else seed + i for i in range(self.num_envs)]
+
+    def close(self):
+        self.venv.close()
+
+    def get_attr(self, attr_name, indices=None):
+        return [getattr(self.venv.template, attr_name) for _ in self._indices(indices)]
+
+    def set_attr(self, attr_name, value, indices=None):
+        raise AttributeError("SB3VecEnv: attributes of the batched env cannot be set per env")
+
+    def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
+        raise AttributeError("SB3VecEnv: env methods cannot be called per env")
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False for _ in self._indices(indices)]
+
+    def _indices(self, indices):
+        if indices is None:
+            return range(self.num_envs)
+        return [indices] if isinstance(indices, int) else indices
+
+
+def make_sb3_vec_env(num_envs: int, seed: int | None = None, rescale_actions: bool = True,
+                     obs_scale=None, **env_kwargs) -> SB3VecEnv:
+    venv = SeatSuspensionVectorEnv(num_envs, autoreset_mode="same_step", **env_kwargs)
+    vec = SB3VecEnv(venv, rescale_actions=rescale_actions, obs_scale=obs_scale)
+    vec.seed(seed)
+    return vec

@@ -1,0 +1,181 @@
+"""A native batched ``SeatSuspension-v0``: N plants stepped in one jitted call.
+
+``gymnasium.make_vec("SeatSuspension-v0", num_envs=N)`` builds
+:class:`SeatSuspensionVectorEnv` (registered as the ``vector_entry_point``).
+Sub-env ``i`` behaves exactly as a single env seeded with ``seed + i``: the same
+episode draws (:meth:`SeatSuspensionEnv.draw_episode`), the same excitation, the
+same kernel, step for step. :class:`SB3VecEnv` adapts it to Stable-Baselines3.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from .env import SeatSuspensionEnv
+from .errors import InputError
+from .excitation import white_noise_batch
+from .plant import kernel as K
+from .rewards import WdReward
+from .sensors import NO
+from .simulate import (ST_CONTACT, ST_DEPTH2, ST_N, ST_SUM_AW2, ST_U, ST_X_MAX, ST_X_MIN, W_K, W_OBS,
+                       W_P, W_S, W_SOS, W_ST, env_reset, env_step_batch, env_step_batch_serial,
+                       workspace_size)
+
+_NO_REC = np.zeros((0, K.NR + 1))
+#: From this many sub-envs on, a step runs in numba threads.
+PARALLEL_MIN_ENVS = 32
+_MODES = {"next_step": AutoresetMode.NEXT_STEP, "nextstep": AutoresetMode.NEXT_STEP,
+          "same_step": AutoresetMode.SAME_STEP, "samestep": AutoresetMode.SAME_STEP}
+
+
+class SeatSuspensionVectorEnv(VectorEnv):
+    """``num_envs`` seat suspensions in one batch; every keyword of
+    :class:`~seat_env.env.SeatSuspensionEnv` applies to all of them.
+
+    ``autoreset_mode``: ``"next_step"`` (Gymnasium's default: the step after an
+    episode ends resets that sub-env and ignores its action) or ``"same_step"``
+    (reset at once; the last observation is in ``info["final_obs"]``).
+    ``max_episode_steps`` (from the registration) truncates episodes as
+    Gymnasium's ``TimeLimit`` does for the single env.
+    """
+
+    def __init__(self, num_envs: int = 1, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+                 max_episode_steps: int | None = None, **env_kwargs: Any):
+        if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
+            raise InputError(f"num_envs must be a positive integer, got {num_envs!r}")
+        env_kwargs.pop("render_mode", None)
+        if env_kwargs.get("record"):
+            raise InputError("the vector env does not record trajectories (use SeatSuspensionEnv(record=True))")
+        self.template = SeatSuspensionEnv(**env_kwargs)
+        mode = _MODES.get(str(autoreset_mode).lower()) if not isinstance(autoreset_mode, AutoresetMode) \
+            else autoreset_mode
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise InputError(f"autoreset_mode {autoreset_mode!r} is not supported (next_step or same_step)")
+        self.metadata = {"autoreset_mode": mode, "render_modes": []}
+        self.num_envs = int(num_envs)
+        t = self.template
+        self.single_observation_space = t.observation_space
+        self.single_action_space = t.action_space
+        self.observation_space = batch_space(t.observation_space, self.num_envs)
+        self.action_space = batch_space(t.action_space, self.num_envs)
+        self.params = t.params
+        self._wdr = isinstance(t.reward_fn, WdReward)
+        n = self.num_envs
+        ws = t._W.size
+        self._state_len = ws - W_S
+        assert ws == workspace_size(self._state_len)
+        self._W = np.tile(t._W, (n, 1))
+        self._a_base = np.zeros((n, t.n_samples))
+        self._out = np.zeros((n, NO), dtype=np.float32)
+        self._u = np.zeros(n)
+        self._active = np.ones(n, dtype=bool)
+        self._steps_left = np.zeros(n, dtype=np.int64)
+        self._x_max = np.zeros(n)
+        self._x_min = np.zeros(n)
+        self._autoreset = np.zeros(n, dtype=bool)
+        self._rngs: list[np.random.Generator] = [seeding.np_random(None)[0] for _ in range(n)]
+        self.load_kg = np.zeros(n)
+        self.rms_ms2 = np.zeros(n)
+        self._steps_per_episode = (t.n_samples - 1) // t.samples_per_step
+        self._step_kernel = env_step_batch if self.num_envs >= PARALLEL_MIN_ENVS else env_step_batch_serial
+        if max_episode_steps is not None:
+            self._steps_per_episode = min(self._steps_per_episode, int(max_episode_steps))
+
+    # ------------------------------------------------------------------ resets
+    def _reset_rows(self, rows: np.ndarray, options: dict | None) -> None:
+        t = self.template
+        eps = [t.draw_episode(self._rngs[i], options) for i in rows]
+        noise_rows = [j for j, ep in enumerate(eps) if ep.a_base is None]
+        if noise_rows:
+            a = white_noise_batch([eps[j].rms_ms2 for j in noise_rows], t.n_samples / t.sample_hz, t.sample_hz,
+                                  [eps[j].excitation_seed for j in noise_rows], band_hz=t.band_hz)
+            for k, j in enumerate(noise_rows):
+                self._a_base[rows[j]] = a[k]
+        for j, ep in enumerate(eps):
+            i = rows[j]
+            if ep.a_base is not None:
+                if ep.a_base.size != t.n_samples:
+                    raise InputError(f"reset: a_base must have {t.n_samples} samples in the vector env")
+                self._a_base[i] = ep.a_base
+            self._W[i, W_P:W_SOS] = K.pack(self.params, ep.load_kg)
+            env_reset(self._W[i], self._a_base[i], self._out[i], _NO_REC)
+            self.load_kg[i], self.rms_ms2[i] = ep.load_kg, ep.rms_ms2
+        self._steps_left[rows] = self._steps_per_episode
+        self._x_max[rows] = 0.0
+        self._x_min[rows] = 0.0
+        self._autoreset[rows] = False
+
+    def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        rows = np.arange(self.num_envs) if mask is None else np.flatnonzero(np.asarray(mask, dtype=bool))
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, (int, np.integer)) else list(seed)
+            if len(seeds) != self.num_envs:
+                raise InputError(f"reset: {len(seeds)} seeds for {self.num_envs} envs")
+            for i in rows:
+                self._rngs[i], _ = seeding.np_random(int(seeds[i]))
+        self._reset_rows(rows, options)
+        info = {"load_kg": self.load_kg.copy(), "rms_ms2": self.rms_ms2.copy()}
+        return self._out.copy(), info
+
+    # ------------------------------------------------------------------ steps
+    def step(self, actions):
+        u = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)[:, 0]
+        bad = np.isnan(u)
+        if bad.any():
+            raise ValueError(f"SeatSuspension-v0 vector step: action of env {int(np.argmax(bad))} is NaN")
+        p = self.params
+        clipped = ~((u >= p.u_min) & (u <= p.u_max))
+        mode = self.metadata["autoreset_mode"]
+        resetting = self._autoreset.copy() if mode is AutoresetMode.NEXT_STEP else np.zeros(self.num_envs, bool)
+        self._u[:] = u
+        np.logical_not(resetting, out=self._active)
+        self._step_kernel(self._W, self._a_base, self._out, self._u, self._active)
+        st = self._W[:, W_ST:W_OBS]
+        if self._wdr:
+            rewards, r_wd, r_stop = self.template.reward_fn.batch(st)
+        else:
+            rwd = [self.template.reward_fn(row.tolist()) for row in st]
+            rewards, r_wd, r_stop = (np.array(c) for c in zip(*rwd))
+        np.maximum(self._x_max, st[:, ST_X_MAX], out=self._x_max)
+        np.minimum(self._x_min, st[:, ST_X_MIN], out=self._x_min)
+        self._steps_left -= self._active
+        truncated = (self._steps_left <= 0) & self._active
+        terminated = np.zeros(self.num_envs, dtype=bool)
+        infos: dict[str, Any] = {
+            "reward_wd": r_wd, "reward_stop": r_stop, "u_applied": st[:, ST_U].copy(), "u_clipped": clipped,
+            "stop_contact": st[:, ST_CONTACT] > 0, "s_tx_mm": (self._x_max - self._x_min) * 1e3}
+        if resetting.any():
+            rows = np.flatnonzero(resetting)
+            self._reset_rows(rows, None)
+            rewards[rows] = 0.0
+            for key in ("reward_wd", "reward_stop"):
+                infos[key][rows] = 0.0
+            infos["stop_contact"][rows] = False
+            infos["u_clipped"][rows] = False
+        obs = self._out.copy()
+        if mode is AutoresetMode.SAME_STEP and truncated.any():
+            rows = np.flatnonzero(truncated)
+            infos["final_obs"] = obs.copy()
+            infos["_final_obs"] = truncated.copy()
+            self._reset_rows(rows, None)
+            obs[rows] = self._out[rows]
+        else:
+            self._autoreset |= truncated | terminated
+        infos.update({f"_{k}": np.ones(self.num_envs, dtype=bool) for k in
+                      ("reward_wd", "reward_stop", "u_applied", "u_clipped", "stop_contact", "s_tx_mm")})
+        return obs, rewards, terminated, truncated, infos
+
+    def close_extras(self, **kwargs):
+        pass
+
+    @property
+    def sample_index(self) -> np.ndarray:
+        return self._W[:, W_K].astype(np.int64)

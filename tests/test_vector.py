@@ -1,0 +1,74 @@
+"""The native VectorEnv: equal to N single envs step for step; SB3 adapter."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import seat_env  # noqa: F401
+from seat_env.env import SeatSuspensionEnv
+from seat_env.errors import InputError
+from seat_env.vector import SeatSuspensionVectorEnv
+
+
+@pytest.mark.parametrize("n", [3, 40])  # serial and threaded kernels
+def test_vector_env_equals_single_envs_step_for_step(n):
+    venv = gym.make_vec("SeatSuspension-v0", num_envs=n, episode_s=2.5)
+    assert isinstance(venv, SeatSuspensionVectorEnv)
+    singles = [SeatSuspensionEnv(episode_s=2.5) for _ in range(n)]
+    obs, _ = venv.reset(seed=10)
+    assert np.array_equal(obs, np.stack([e.reset(seed=10 + i)[0] for i, e in enumerate(singles)]))
+    rng = np.random.default_rng(0)
+    pending = [False] * n
+    ends = 0
+    for k in range(600):
+        a = rng.uniform(-1, 4, (n, 1)).astype(np.float32)
+        o, r, te, tr, info = venv.step(a)
+        for i, e in enumerate(singles):
+            if pending[i]:              # NEXT_STEP autoreset: this step resets, its action is ignored
+                so, sr, st = e.reset()[0], 0.0, False
+                pending[i] = False
+            else:
+                so, sr, _, st, _ = e.step(a[i])
+                pending[i] = st
+                ends += st
+            assert np.array_equal(o[i], so) and r[i] == sr and tr[i] == st, (k, i)
+    assert ends >= n  # episodes ended and restarted along the way
+
+
+def test_same_step_autoreset_gives_final_obs():
+    venv = SeatSuspensionVectorEnv(2, autoreset_mode="same_step", episode_s=2.1)
+    venv.reset(seed=0)
+    for _ in range(210):
+        obs, r, te, tr, info = venv.step(np.ones((2, 1)))
+    assert tr.all() and "final_obs" in info and not np.array_equal(info["final_obs"], obs)
+    assert venv.metadata["autoreset_mode"] == gym.vector.AutoresetMode.SAME_STEP
+
+
+def test_vector_refusals():
+    with pytest.raises(InputError):
+        SeatSuspensionVectorEnv(0)
+    venv = SeatSuspensionVectorEnv(2)
+    venv.reset(seed=1)
+    with pytest.raises(ValueError, match="env 1 is NaN"):
+        venv.step(np.array([[1.0], [np.nan]]))
+
+
+def test_sb3_trains_on_the_adapter(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_checker import check_env  # noqa: F401
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from seat_env.sb3 import make_sb3_vec_env
+
+    vec = make_sb3_vec_env(4, seed=3, episode_s=3.0)
+    assert isinstance(vec, VecEnv)
+    obs = vec.reset()
+    assert obs.shape == (4, 6)
+    model = PPO("MlpPolicy", vec, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu", verbose=0)
+    model.learn(total_timesteps=600)
+    act, _ = model.predict(obs, deterministic=True)
+    assert act.shape == (4, 1) and np.all(np.abs(act) <= 1.0)
+    v = vec.volts(np.array([[-1.0], [1.0], [0.0], [5.0]]))
+    p = vec.venv.params
+    assert np.allclose(v[:, 0], [p.u_min, p.u_max, 0.5 * (p.u_min + p.u_max), p.u_max])
