@@ -22,15 +22,12 @@ def excitation_seed_for(seed: int) -> int:
     return int(np.random.SeedSequence(int(seed)).generate_state(1)[0])
 
 
-def run_episode(env: SeatSuspensionEnv, agent, load_kg: float, rms_ms2: float, seed: int,
-                excitation_seed: int | None = None) -> dict[str, Any]:
-    """One recorded episode of ``agent`` on ``env`` (``record=True``)."""
+def run_episode(env: SeatSuspensionEnv, agent, seed: int, options: Mapping[str, Any]) -> dict[str, Any]:
+    """One recorded episode of ``agent`` on ``env`` (``record=True``), reset with
+    ``options`` (load_kg, rms_ms2, excitation_seed or a_base)."""
     wrap = getattr(agent, "wrap_env", None)
     runner = wrap(env) if wrap else env
-    opts: dict[str, Any] = {"load_kg": load_kg, "rms_ms2": rms_ms2}
-    if excitation_seed is not None:
-        opts["excitation_seed"] = excitation_seed
-    obs, _ = runner.reset(seed=seed, options=opts)
+    obs, _ = runner.reset(seed=seed, options=dict(options))
     total, steps, contacts = 0.0, 0, 0
     while True:
         action, _ = agent.predict(obs, deterministic=True)
@@ -42,7 +39,7 @@ def run_episode(env: SeatSuspensionEnv, agent, load_kg: float, rms_ms2: float, s
             break
     traj = env.trajectory()
     crit = metrics.criteria(traj["a_base"], traj["a_seat"], traj["x_rel"], env.sample_hz)
-    return {"rms_ms2": float(rms_ms2), "tfe": crit.tfe, "s_tx_mm": crit.s_tx_mm,
+    return {"rms_ms2": env.rms_ms2, "tfe": crit.tfe, "s_tx_mm": crit.s_tx_mm,
             "mean_reward": total / steps, "stop_contact_steps": contacts, "steps": steps,
             "trajectory": traj}
 
@@ -56,7 +53,9 @@ def evaluate(agent, load_kg: float, rms_values: Sequence[float], duration_s: flo
     env = SeatSuspensionEnv(**kwargs)
     rows = []
     for rms in rms_values:
-        res = run_episode(env, agent, load_kg, rms, seed, excitation_seed_for(seed))
+        res = run_episode(env, agent, seed, {"load_kg": load_kg, "rms_ms2": rms,
+                                             "excitation_seed": excitation_seed_for(seed)})
+        res["rms_ms2"] = float(rms)
         res.pop("trajectory")
         rows.append({k: (round(v, 6) if isinstance(v, float) else v) for k, v in res.items()})
     return rows

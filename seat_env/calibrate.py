@@ -1,8 +1,9 @@
 """Calibration of what the paper leaves out (mass, springs, stops, friction,
 control settings), reproducibly: ``seat-env calibrate --target paper|passive``.
 
-``paper``: the frame, springs, stops, friction and sky-hook settings against
-Table 2's *simulation* column (55 kg, sky-hook), Table 1 fixed.
+``paper``: the frame, springs, stops, friction and the sky-hook gain against
+Table 2's *simulation* column (55 kg, sky-hook), Table 1 fixed and the driver's
+input range fixed at 0-10 V.
 ``passive``: a conventional passive damper (``a1 = b1 = b2 = 0``, fitted ``a0``,
 ``b0``, ``c`` and stop travel) on the calibrated frame against Table 3's passive
 column (90 kg).
@@ -29,6 +30,8 @@ from .params import PlantParams, load_params, save_params
 from .simulate import Controller
 
 CAL_SEEDS = (11, 12, 13, 14, 15, 16, 17, 18)
+#: The damper driver's input range, V (fixed, not fitted: the stand's 0-10 V control input).
+U_RANGE = (0.0, 10.0)
 TFE_SCALE, STX_SCALE, PRIOR_WEIGHT = 0.005, 0.03, 0.02
 
 
@@ -50,9 +53,10 @@ def targets() -> dict[str, Target]:
             "paper",
             {"m_frame": (10.0, 80.0), "k_spring": (200.0, 1.0e4), "x_stop": (0.006, 0.03),
              "k_stop": (2.0e4, 2.0e6), "c_stop": (10.0, 3000.0), "f_coulomb": (1.0, 150.0),
-             "c_friction": (1.0, 1000.0), "u_max": (1.0, 10.0), "g_sky": (10.0, 1000.0)},
+             "c_friction": (1.0, 1000.0), "g_sky": (10.0, 3000.0)},
             float(t["table2"]["load_kg"]), "skyhook",
-            tuple(t["table2"]["simulation"]["tfe"]), tuple(t["table2"]["simulation"]["s_tx_mm"]), {}),
+            tuple(t["table2"]["simulation"]["tfe"]), tuple(t["table2"]["simulation"]["s_tx_mm"]),
+            {"u_min": U_RANGE[0], "u_max": U_RANGE[1]}),
         "passive": Target(
             "passive",
             {"a0": (100.0, 5000.0), "b0": (1.0, 500.0), "c": (100.0, 2.0e4), "x_stop": (0.006, 0.03)},

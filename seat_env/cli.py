@@ -257,6 +257,12 @@ def cmd_calibrate(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train(a: argparse.Namespace) -> int:
+    from agents.train import run_from_args
+
+    return run_from_args(a)
+
+
 def cmd_demo(a: argparse.Namespace) -> int:
     from .benchmark.paper import format_table, run_paper_benchmark
     from .excitation import white_noise
@@ -364,6 +370,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=_positive, default=120.0)
     p.add_argument("--maxiter", type=int, default=600, help="objective evaluations")
     p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("train", help="train an RL damper policy (Stable-Baselines3)",
+                       description="Train PPO, SAC or TD3 on the native vector env; TensorBoard logs, "
+                                   "checkpoints and the final model under runs/<name>/.")
+    from agents.train import add_arguments
+
+    add_arguments(p)
+    p.set_defaults(func=cmd_train)
 
     p = sub.add_parser("demo", help="simulate a run and print the paper benchmark",
                        description="The main job: simulate a sky-hook run, run the paper benchmark, print the table.")

@@ -26,7 +26,7 @@ from .registration import CONTROL_HZ, EPISODE_S
 from .rewards import WdReward
 from .sensors import F_HP_DEFAULT, NO, OBS_LIMITS, OBS_NAMES, O_A_SEAT, O_U_PREV, O_X_REL
 from .simulate import (INTERNAL_HZ, NREC, R_U, ST_CONTACT, ST_U, ST_X_MAX, ST_X_MIN, W_K, W_NSUB,
-                       W_POLE, W_SPC, W_TS, env_reset, env_step, env_step_record, padded_wd_sos,
+                       W_POLE, W_SPC, W_TS, W_XSOFT, env_reset, env_step, env_step_record, padded_wd_sos,
                        substeps, workspace_size, workspace_views)
 
 Range = float | tuple[float, float]
@@ -67,7 +67,8 @@ class SeatSuspensionEnv(gym.Env):
     (estimate), u_prev. Readings saturate at the sensor ranges.
 
     **Reward** ``-mean(a_w^2) - stop_penalty * mean(depth_mm^2)`` over the step's
-    samples (:class:`seat_env.rewards.WdReward`); ``info`` carries both terms.
+    samples (:class:`seat_env.rewards.WdReward`; an optional soft-stroke term), with
+    ``info["reward_wd"]`` and ``info["reward_stop"]`` the two terms.
 
     **Episode**: the base is excited by band-limited white noise (or a recorded
     signal passed to ``reset``); load and intensity are drawn per episode. The
@@ -91,6 +92,9 @@ class SeatSuspensionEnv(gym.Env):
     internal_hz       ``2000.0``             lowest RK4 rate, Hz (sub-steps per sample)
     stop_penalty      ``0.5``                reward weight of the squared stop penetration,
                                              (m/s^2)^2 per mm^2
+    stroke_penalty    ``0.0``                reward weight of the squared excursion beyond
+                                             ``+-x_soft``, (m/s^2)^2 per mm^2
+    x_soft            ``None`` (= x_stop)    soft stroke limit of that term, m
     f_hp              ``0.05``               corner of the v_abs estimator's high-pass, Hz
     reward_fn         ``None``               a callable ``stats -> (r, r_wd, r_stop)``
                                              replacing :class:`WdReward`
@@ -109,6 +113,7 @@ class SeatSuspensionEnv(gym.Env):
                  band_hz: tuple[float, float] = PAPER_BAND_HZ, episode_s: float = EPISODE_S,
                  control_hz: float = CONTROL_HZ, sample_hz: float = 1000.0,
                  internal_hz: float = INTERNAL_HZ, stop_penalty: float = 0.5,
+                 stroke_penalty: float = 0.0, x_soft: float | None = None,
                  f_hp: float = F_HP_DEFAULT, reward_fn: Callable | None = None,
                  record: bool = False, render_mode: str | None = None):
         params = plant if isinstance(plant, PlantParams) else load_params(plant)
@@ -131,7 +136,10 @@ class SeatSuspensionEnv(gym.Env):
         self.n_sub = substeps(self.sample_hz, internal_hz)
         self.n_samples = int(round(self.episode_s * self.sample_hz)) + 1
         self.f_hp = float(f_hp)
-        self.reward_fn = reward_fn if reward_fn is not None else WdReward(stop_penalty)
+        self.reward_fn = reward_fn if reward_fn is not None else WdReward(stop_penalty, stroke_penalty)
+        self.x_soft = self.params.x_stop if x_soft is None else float(x_soft)
+        if not (self.x_soft >= 0.0):
+            raise InputError(f"x_soft must be a distance >= 0 in m, got {x_soft!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise InputError(f"render_mode {render_mode!r} is not supported (use 'rgb_array')")
         self.render_mode = render_mode
@@ -148,6 +156,7 @@ class SeatSuspensionEnv(gym.Env):
         self._views = workspace_views(self._W, state_len)
         self._W[W_SPC], self._W[W_TS], self._W[W_NSUB] = self.samples_per_step, self.Ts, self.n_sub
         self._W[W_POLE] = highpass_pole(self.f_hp, self.Ts)
+        self._W[W_XSOFT] = self.x_soft
         self._views["sos"][:] = padded_wd_sos(self.sample_hz)
         self._views["obs_hi"][:] = self._obs_hi
         self._views["P"][:] = P

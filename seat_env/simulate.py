@@ -34,8 +34,8 @@ INTERNAL_HZ = 2000.0
 E_VABS, E_VABS_RAW, E_U_PREV, E_A_SEAT, E_WD = 0, 1, 2, 3, 4
 NE = E_WD + 2 * 3
 # ---- per-step statistics ----
-ST_SUM_AW2, ST_N, ST_CONTACT, ST_DEPTH2, ST_X_MAX, ST_X_MIN, ST_U = range(7)
-NST = 7
+ST_SUM_AW2, ST_N, ST_CONTACT, ST_DEPTH2, ST_X_MAX, ST_X_MIN, ST_U, ST_SOFT2 = range(8)
+NST = 8
 # ---- extra recorded columns beside kernel.R_* ----
 R_U = K.NR
 NREC = K.NR + 1
@@ -69,9 +69,11 @@ def reset_observer(S, E, P, a_base0, obs):
 
 
 @njit(**_HOT)
-def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, stats, obs, rec):
+def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, stats, obs, rec):
     """Hold ``u_cmd`` over samples ``k0 .. k0+n`` of ``a_base``; statistics of the
-    ``n`` new samples go to ``stats``, the observation at their end to ``obs``.
+    ``n`` new samples go to ``stats`` (sums of a_w^2, of the squared penetration
+    into the stops and beyond ``+-x_soft``, contact samples, x range, the applied
+    voltage), the observation at their end to ``obs``.
     When ``rec`` has rows, rows ``k0+1 .. k0+n`` get the trajectory and rows
     ``k0 .. k0+n-1`` the command (held from each sample, as the data contract says)."""
     k1, a_seat, f_mr = start(S, P, a_base[k0], u_cmd)
@@ -79,6 +81,7 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, stats, obs
     sum_aw2 = 0.0
     contact = 0.0
     depth2 = 0.0
+    soft2 = 0.0
     x_max = -np.inf
     x_min = np.inf
     recording = rec.shape[0] > 0
@@ -95,6 +98,9 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, stats, obs
         if depth > 0.0:
             contact += 1.0
             depth2 += depth * depth
+        beyond = abs(x) - x_soft
+        if beyond > 0.0:
+            soft2 += beyond * beyond
         x_max = max(x_max, x)
         x_min = min(x_min, x)
         if recording:
@@ -110,12 +116,13 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, stats, obs
     stats[ST_X_MAX] = x_max
     stats[ST_X_MIN] = x_min
     stats[ST_U] = u_applied
+    stats[ST_SOFT2] = soft2
     observe(S, E, a_base[k0 + n], obs)
 
 
 # ---- the env's workspace: every array of one plant's control step in one buffer,
 # so that a Python-side env step crosses into numba with four arguments ----
-W_K, W_SPC, W_TS, W_NSUB, W_POLE = 0, 1, 2, 3, 4
+W_K, W_SPC, W_TS, W_NSUB, W_POLE, W_XSOFT = 0, 1, 2, 3, 4, 5
 W_HEAD = 8
 W_P = W_HEAD
 W_SOS = W_P + K.NP
@@ -157,7 +164,8 @@ def env_step_record(W, a_base, out, u, rec):
     P, sos, E, stats, obs, hi, S = _views(W)
     k0 = int(W[W_K])
     n = int(W[W_SPC])
-    control_step(S, E, P, a_base, k0, n, u, W[W_TS], int(W[W_NSUB]), sos, W[W_POLE], stats, obs, rec)
+    control_step(S, E, P, a_base, k0, n, u, W[W_TS], int(W[W_NSUB]), sos, W[W_POLE], W[W_XSOFT], stats, obs,
+                 rec)
     W[W_K] = k0 + n
     _export_obs(obs, hi, out)
 
@@ -213,7 +221,7 @@ def rollout(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, rec):
     while k < N - 1:
         n = min(spc, N - 1 - k)
         u = law_u(L, obs)
-        control_step(S, E, P, a_base, k, n, u, Ts, n_sub, sos, pole, stats, obs, rec)
+        control_step(S, E, P, a_base, k, n, u, Ts, n_sub, sos, pole, np.inf, stats, obs, rec)
         k += n
     rec[N - 1, R_U] = u
 

@@ -45,7 +45,7 @@ def test_env_episode_equals_jitted_rollout(paper, make):
     agent = make(paper)
     env = SeatSuspensionEnv(episode_s=20.0, record=True)
     seed = 5
-    res = run_episode(env, agent, 70.0, 1.4, seed, excitation_seed_for(seed))
+    res = run_episode(env, agent, seed, {"load_kg": 70.0, "rms_ms2": 1.4, "excitation_seed": excitation_seed_for(seed)})
     a = white_noise(1.4, env.n_samples / env.sample_hz, env.sample_hz, seed=excitation_seed_for(seed)).a_base
     (c,) = rollout_criteria(paper, [70.0], [a], [agent.controller], Setup(fs=1000.0, control_hz=100.0))
     assert res["tfe"] == pytest.approx(c.tfe, rel=1e-9)

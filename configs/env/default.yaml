@@ -11,3 +11,5 @@ sample_hz: 1000.0
 internal_hz: 2000.0
 stop_penalty: 0.5           # (m/s^2)^2 per mm^2 of stop penetration, squared and averaged
 f_hp: 0.05                  # Hz, corner of the absolute-velocity estimator
+stroke_penalty: 0.0         # (m/s^2)^2 per mm^2 beyond +-x_soft (off)
+x_soft: null                # m; null = x_stop

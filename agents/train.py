@@ -1,0 +1,258 @@
+"""Training RL damper policies with Stable-Baselines3 on the native vector env.
+
+    seat-env train --algo ppo|sac|td3 [--config configs/train/<algo>.yaml]
+                   [--total-timesteps N] [--n-envs N] [--seed S] [--logdir DIR] [--name NAME]
+                   [--set key=value ...]
+    python -m agents.train ...        (the same)
+
+Writes ``<logdir>/<name>/``: TensorBoard event files (SB3's scalars plus
+``physical/*``: TFE, s_tx and stop contacts per load and intensity from a
+periodic deterministic evaluation), ``checkpoints/*.zip``, ``final.zip`` and
+``train.json`` (config, timings, final evaluation). CPU only; reproducible under
+``--seed`` (one torch thread, seeded envs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from seat_env.config import load_config, merge, parse_overrides
+from seat_env.errors import InputError
+
+ALGOS = ("ppo", "sac", "td3")
+ROOT_RUNS = Path("runs")
+
+
+def load_train_config(algo: str, config: str | None = None, overrides: Sequence[str] | None = None) -> dict:
+    if algo not in ALGOS:
+        raise InputError(f"unknown algorithm {algo!r} (use {', '.join(ALGOS)})")
+    cfg = load_config("train", config or algo)
+    if not isinstance(cfg, dict):
+        raise InputError(f"{config or algo}: a training config must be a mapping")
+    cfg = merge(cfg, parse_overrides(list(overrides or [])))
+    if cfg.get("algo", algo) != algo:
+        raise InputError(f"config is for {cfg.get('algo')!r}, not {algo!r}")
+    cfg["algo"] = algo
+    return cfg
+
+
+def make_vec_env(cfg: dict, n_envs: int, seed: int):
+    from seat_env.sb3 import make_sb3_vec_env
+
+    return make_sb3_vec_env(n_envs, seed=seed, rescale_actions=bool(cfg.get("rescale_actions", True)),
+                            obs_scale=cfg.get("obs_scale"), **dict(cfg.get("env", {})))
+
+
+def policy_metadata(cfg: dict, vec, timesteps: int, seed: int) -> dict[str, Any]:
+    p = vec.venv.params
+    return {"algo": cfg["algo"], "rescale_actions": bool(cfg.get("rescale_actions", True)),
+            "obs_scale": cfg.get("obs_scale"), "u_min": p.u_min, "u_max": p.u_max,
+            "env": cfg.get("env", {}), "timesteps": int(timesteps), "seed": int(seed)}
+
+
+def evaluate_policy_batch(model, cfg: dict, loads, rms_values, duration_s: float, seed: int) -> list[dict]:
+    """Deterministic episodes at every load x intensity, batched in one vector env.
+
+    TFE here comes from the reward's Wd statistics (the samples after the 2 s
+    skip) over the Wd-weighted base RMS, s_tx from the env's running stroke: a
+    monitoring figure; the benchmark uses the recorded single-env path
+    (:mod:`agents.evaluate`)."""
+    from seat_env import metrics
+    from seat_env.sb3 import SB3VecEnv
+    from seat_env.simulate import ST_N, ST_SUM_AW2, W_OBS, W_ST
+    from seat_env.vector import SeatSuspensionVectorEnv
+
+    from .evaluate import excitation_seed_for
+
+    conds = [(float(m), float(r)) for m in loads for r in rms_values]
+    env_kw = dict(cfg.get("env", {}))
+    env_kw.update(episode_s=duration_s)
+    venv = SeatSuspensionVectorEnv(len(conds), autoreset_mode="same_step", **env_kw)
+    adapter = SB3VecEnv(venv, rescale_actions=bool(cfg.get("rescale_actions", True)),
+                        obs_scale=cfg.get("obs_scale"))
+    obs = np.zeros((len(conds), 6), dtype=np.float32)
+    venv.reset(seed=seed)
+    for i, (m, r) in enumerate(conds):
+        mask = np.zeros(len(conds), bool)
+        mask[i] = True
+        o, _ = venv.reset(options={"reset_mask": mask, "load_kg": m, "rms_ms2": r,
+                                   "excitation_seed": excitation_seed_for(seed)})
+        obs[i] = o[i]
+    a_base = venv._a_base.copy()
+    skip = int(round(metrics.SKIP_S * venv.template.control_hz))
+    sum_aw2 = np.zeros(len(conds))
+    n_aw = np.zeros(len(conds))
+    contacts = np.zeros(len(conds))
+    s_tx = np.zeros(len(conds))
+    for k in range(venv._steps_per_episode):
+        act, _ = model.predict(adapter._obs(obs), deterministic=True)
+        obs, _, _, trunc, info = venv.step(adapter.volts(act))
+        st = venv._W[:, W_ST:W_OBS]
+        if k >= skip:
+            sum_aw2 += st[:, ST_SUM_AW2]
+            n_aw += st[:, ST_N]
+        contacts += info["stop_contact"]
+        s_tx = info["s_tx_mm"]
+    fs = venv.template.sample_hz
+    rows = []
+    for i, (m, r) in enumerate(conds):
+        base = metrics.weighted_rms(a_base[i], fs)
+        rows.append({"load_kg": m, "rms_ms2": r, "tfe": float(np.sqrt(sum_aw2[i] / n_aw[i]) / base),
+                     "s_tx_mm": float(s_tx[i]), "stop_contact_steps": int(contacts[i])})
+    return rows
+
+
+def train(algo: str, config: str | None = None, overrides: Sequence[str] | None = None,
+          total_timesteps: int | None = None, n_envs: int | None = None, seed: int | None = None,
+          logdir: str | None = None, name: str | None = None, progress: bool = True) -> dict:
+    cfg = load_train_config(algo, config, overrides)
+    total = int(total_timesteps if total_timesteps is not None else cfg["total_timesteps"])
+    n_envs = int(n_envs if n_envs is not None else cfg.get("n_envs", 8))
+    seed = int(seed if seed is not None else cfg.get("seed", 0))
+    if total <= 0 or n_envs <= 0:
+        raise InputError("--total-timesteps and --n-envs must be positive")
+    run_name = name or f"{algo}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+    run_dir = Path(logdir) if logdir else ROOT_RUNS / run_name
+    if run_dir.exists() and any(run_dir.iterdir()):
+        raise InputError(f"{run_dir}: log folder exists and is not empty (choose --name or --logdir)")
+
+    import torch
+    from stable_baselines3 import PPO, SAC, TD3
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    torch.set_num_threads(int(cfg.get("torch_threads", 1)))
+    vec = make_vec_env(cfg, n_envs, seed)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    kwargs: dict[str, Any] = dict(cfg.get("hyper", {}))
+    if algo == "td3":
+        std = float(cfg.get("action_noise_std", 0.2))
+        kwargs["action_noise"] = NormalActionNoise(np.zeros(1), std * np.ones(1))
+    policy_kwargs = copy.deepcopy(cfg.get("policy_kwargs", {}))
+    if algo != "ppo":
+        policy_kwargs.pop("log_std_init", None)
+    model_cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+    model = model_cls(cfg.get("policy", "MlpPolicy"), vec, seed=seed, device="cpu", verbose=0,
+                      tensorboard_log=str(run_dir), policy_kwargs=policy_kwargs, **kwargs)
+    ev = cfg.get("eval", {})
+    meta_base = dict(cfg=cfg)
+
+    class Progress(BaseCallback):
+        def _on_training_start(self):
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="step", desc=f"{algo} {run_name}", disable=not progress,
+                            file=sys.stderr, smoothing=0.05, mininterval=2.0)
+
+        def _on_step(self):
+            done = min(self.num_timesteps, total)
+            if done > self.bar.n:
+                self.bar.update(done - self.bar.n)
+            return True
+
+        def _on_training_end(self):
+            self.bar.close()
+
+    class PhysicalEval(BaseCallback):
+        """Every ``every_steps``: TFE, s_tx and stop contacts to TensorBoard; checkpoints."""
+
+        def __init__(self):
+            super().__init__()
+            self.every = int(ev.get("every_steps", 100_000))
+            self.ck_every = int(cfg.get("checkpoint_every", 250_000))
+            self.next_eval = self.every
+            self.next_ck = self.ck_every
+            self.history: list[dict] = []
+
+        def _on_step(self):
+            if self.num_timesteps >= self.next_eval:
+                self.next_eval += self.every
+                self.evaluate()
+            if self.num_timesteps >= self.next_ck:
+                self.next_ck += self.ck_every
+                save_policy(self.model, run_dir / "checkpoints" / f"step-{self.num_timesteps}.zip", cfg, vec,
+                            self.num_timesteps, seed)
+            return True
+
+        def evaluate(self):
+            rows = evaluate_policy_batch(self.model, cfg, ev.get("loads", [55.0, 90.0]),
+                                         ev.get("rms", [1.02, 1.36, 1.91]), float(ev.get("duration_s", 30.0)),
+                                         int(ev.get("seed", 90001)))
+            for r in rows:
+                tag = f"{r['load_kg']:g}kg_{r['rms_ms2']:g}"
+                self.logger.record(f"physical/tfe_{tag}", r["tfe"])
+                self.logger.record(f"physical/s_tx_mm_{tag}", r["s_tx_mm"])
+                self.logger.record(f"physical/stop_contact_steps_{tag}", r["stop_contact_steps"])
+            self.logger.record("physical/tfe_mean", float(np.mean([r["tfe"] for r in rows])))
+            self.logger.dump(self.num_timesteps)
+            self.history.append({"timesteps": int(self.num_timesteps), "rows": rows})
+
+    evaluator = PhysicalEval()
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=total, callback=CallbackList([Progress(), evaluator]), tb_log_name="tb",
+                progress_bar=False)
+    wall = time.perf_counter() - t0
+    final = run_dir / "final.zip"
+    save_policy(model, final, cfg, vec, total, seed, extra={"wall_s": round(wall, 1)})
+    evaluator.evaluate()
+    record = {"algo": algo, "name": run_name, "run_dir": str(run_dir), "final_model": str(final),
+              "total_timesteps": total, "n_envs": n_envs, "seed": seed, "wall_s": round(wall, 1),
+              "steps_per_s": round(total / wall, 1), "config": meta_base["cfg"],
+              "evaluations": evaluator.history}
+    (run_dir / "train.json").write_text(json.dumps(record, indent=2) + "\n")
+    return record
+
+
+def save_policy(model, path: Path, cfg: dict, vec, timesteps: int, seed: int, extra: dict | None = None) -> None:
+    from .policy import write_metadata
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.zip")
+    model.save(str(tmp))
+    meta = policy_metadata(cfg, vec, timesteps, seed)
+    meta.update(extra or {})
+    write_metadata(tmp, meta)
+    tmp.replace(path)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--algo", choices=ALGOS, required=True)
+    p.add_argument("--config", help="training YAML (default configs/train/<algo>.yaml)")
+    p.add_argument("--total-timesteps", type=int)
+    p.add_argument("--n-envs", type=int)
+    p.add_argument("--seed", type=int)
+    p.add_argument("--logdir", help="folder for TensorBoard logs and models (default runs/<name>/)")
+    p.add_argument("--name", help="run name (default <algo>-s<seed>-<time>)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", dest="overrides",
+                   help="override a config entry, e.g. --set hyper.learning_rate=1e-4 (repeatable)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run_from_args(a: argparse.Namespace) -> int:
+    rec = train(a.algo, a.config, a.overrides, a.total_timesteps, a.n_envs, a.seed, a.logdir, a.name,
+                progress=not a.no_progress)
+    print(f"trained {rec['algo']} for {rec['total_timesteps']} steps in {rec['wall_s']:.0f} s "
+          f"({rec['steps_per_s']:.0f} steps/s); model {rec['final_model']}; TensorBoard: "
+          f"tensorboard --logdir {rec['run_dir']}")
+    last = rec["evaluations"][-1]["rows"] if rec["evaluations"] else []
+    for r in last:
+        print(f"  {r['load_kg']:g} kg, {r['rms_ms2']:.2f} m/s^2: TFE {r['tfe']:.3f}  s_tx {r['s_tx_mm']:.1f} mm")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from seat_env.cli import main as cli_main
+
+    return cli_main(["train", *(argv if argv is not None else sys.argv[1:])])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

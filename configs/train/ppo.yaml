@@ -1,0 +1,35 @@
+# seat-env train --algo ppo: PPO on the native vector env (SB3), CPU, one torch thread.
+# Every key can be overridden on the command line: --set hyper.learning_rate=1e-4 --set env.stroke_penalty=2
+algo: ppo
+total_timesteps: 1000000
+n_envs: 8
+seed: 0
+torch_threads: 1
+policy: MlpPolicy
+policy_kwargs: {net_arch: [64, 64], log_std_init: -0.5}
+rescale_actions: true              # the policy acts in [-1, 1] -> [u_min, u_max] V
+obs_scale: [2.0, 2.0, 0.01, 0.1, 0.1, 10.0]   # a_seat, a_base, x_rel, v_rel, v_abs, u_prev
+env:                               # SeatSuspension-v0 keywords (configs/env/default.yaml for the rest)
+  plant: paper
+  load_kg: [55.0, 90.0]
+  rms_ms2: [0.8, 2.0]
+  episode_s: 30.0
+  stop_penalty: 0.5
+  stroke_penalty: 0.05             # ask for less stroke before the stops: a TFE-stroke trade-off
+  x_soft: 0.004
+hyper:
+  n_steps: 1024
+  batch_size: 512
+  n_epochs: 10
+  learning_rate: 3.0e-4
+  gamma: 0.98
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+eval:                              # periodic physical evaluation, logged to TensorBoard
+  every_steps: 100000
+  loads: [55.0, 90.0]
+  rms: [1.02, 1.36, 1.91]
+  duration_s: 30.0
+  seed: 90001
+checkpoint_every: 250000

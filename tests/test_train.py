@@ -1,0 +1,87 @@
+"""Short training runs of every algorithm: TensorBoard events, checkpoints, loadable models."""
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from agents.policy import PolicyAgent, read_metadata  # noqa: E402
+from agents.train import train  # noqa: E402
+from seat_env.errors import InputError  # noqa: E402
+
+from conftest import run_cli  # noqa: E402
+
+SHORT = ["eval.every_steps=800", "eval.duration_s=4", "eval.loads=[55.0]", "eval.rms=[1.36]",
+         "checkpoint_every=800", "env.episode_s=4"]
+
+
+@pytest.mark.parametrize("algo,extra", [
+    ("ppo", ["hyper.n_steps=256", "hyper.batch_size=128", "hyper.n_epochs=2"]),
+    ("sac", ["hyper.learning_starts=200", "hyper.buffer_size=5000", "hyper.batch_size=64"]),
+    ("td3", ["hyper.learning_starts=200", "hyper.buffer_size=5000", "hyper.batch_size=64"]),
+])
+def test_short_training_writes_logs_and_a_loadable_model(tmp_path, algo, extra):
+    rec = train(algo, overrides=SHORT + extra, total_timesteps=1600, n_envs=2, seed=3, logdir=str(tmp_path / algo),
+                progress=False)
+    run = tmp_path / algo
+    events = list(run.rglob("events.out.tfevents.*"))
+    assert events and sum(e.stat().st_size for e in events) > 0
+    assert list((run / "checkpoints").glob("*.zip"))
+    meta = read_metadata(run / "final.zip")
+    assert meta["algo"] == algo and meta["seed"] == 3
+    agent = PolicyAgent.load(run / "final.zip")
+    a = agent.act(np.zeros(6, np.float32))
+    assert agent.u_min <= float(a[0]) <= agent.u_max
+    assert rec["evaluations"] and "tfe" in rec["evaluations"][-1]["rows"][0]
+    tags = _tb_tags(events)
+    assert any(t.startswith("physical/tfe_") for t in tags), tags
+
+
+def _tb_tags(events):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    tags = set()
+    for e in events:
+        acc = EventAccumulator(str(e))
+        acc.Reload()
+        tags |= set(acc.Tags()["scalars"])
+    return tags
+
+
+def test_training_is_reproducible_under_seed(tmp_path):
+    kw = dict(overrides=SHORT + ["hyper.n_steps=128", "hyper.batch_size=64", "hyper.n_epochs=1"],
+              total_timesteps=512, n_envs=2, seed=5, progress=False)
+    a = train("ppo", logdir=str(tmp_path / "a"), **kw)
+    b = train("ppo", logdir=str(tmp_path / "b"), **kw)
+    assert a["evaluations"][-1]["rows"] == b["evaluations"][-1]["rows"]
+
+
+def test_train_cli_and_refusals(tmp_path):
+    res = run_cli("train", "--algo", "ppo", "--total-timesteps", "512", "--n-envs", "2", "--seed", "1",
+                  "--logdir", str(tmp_path / "cli"), "--no-progress",
+                  *[f"--set={o}" for o in SHORT + ["hyper.n_steps=128", "hyper.batch_size=64", "hyper.n_epochs=1"]])
+    assert res.returncode == 0, res.stderr
+    assert (tmp_path / "cli" / "final.zip").exists()
+    assert json.loads((tmp_path / "cli" / "train.json").read_text())["total_timesteps"] == 512
+    res = run_cli("train", "--algo", "ppo", "--logdir", str(tmp_path / "cli"))
+    assert res.returncode == 2 and "not empty" in res.stderr
+    res = run_cli("train", "--algo", "ppo", "--set", "nonsense")
+    assert res.returncode == 2 and "key=value" in res.stderr
+    with pytest.raises(InputError):
+        train("a2c")
+
+
+def test_evaluate_cli_takes_a_policy_zip(tmp_path):
+    train("ppo", overrides=SHORT + ["hyper.n_steps=128", "hyper.batch_size=64", "hyper.n_epochs=1"],
+          total_timesteps=256, n_envs=2, seed=1, logdir=str(tmp_path / "p"), progress=False)
+    out = tmp_path / "e.json"
+    res = run_cli("evaluate", "--agent", str(tmp_path / "p" / "final.zip"), "--load", "55", "--rms", "1.36",
+                  "--duration", "12", "--seed", "2", "--json", str(out))
+    assert res.returncode == 0, res.stderr
+    assert json.loads(out.read_text())["agent"]["algo"] == "ppo"
+    bad = tmp_path / "bad.zip"
+    bad.write_text("not a zip")
+    res = run_cli("evaluate", "--agent", str(bad), "--load", "55", "--rms", "1", "--duration", "12", "--seed", "1")
+    assert res.returncode == 2 and "not a zip" in res.stderr
