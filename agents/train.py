@@ -142,6 +142,10 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
     model_cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
     model = model_cls(cfg.get("policy", "MlpPolicy"), vec, seed=seed, device="cpu", verbose=0,
                       tensorboard_log=str(run_dir), policy_kwargs=policy_kwargs, **kwargs)
+    if algo == "ppo" and cfg.get("policy_init_action") is not None:
+        # start from a chosen voltage (in [-1, 1] units), e.g. -1 = u_min: the passive seat
+        with torch.no_grad():
+            model.policy.action_net.bias.fill_(float(cfg["policy_init_action"]))
     ev = cfg.get("eval", {})
     meta_base = dict(cfg=cfg)
 

@@ -132,7 +132,7 @@ def calibrate(target_name: str, start: PlantParams, seeds: Sequence[int] = CAL_S
 def header(report: dict) -> str:
     tg = report["target"]
     rows = ", ".join(f"{r['rms_ms2']:.2f}: TFE {r['tfe']:.3f} s_tx {r['s_tx_mm']:.1f} mm" for r in report["results"])
-    what = ("Table 2 simulation column (55 kg, sky-hook); Table 1 fixed" if tg == "paper"
+    what = ("Table 2 simulation column (55 kg, sky-hook); Table 1 fixed, driver range 0-10 V" if tg == "paper"
             else "Table 3 passive column (90 kg); frame, springs, stops' stiffness and friction of the paper\n"
                  "preset; a conventional passive damper (a1 = b1 = b2 = 0) in place of the MR damper")
     return (f"seat-env plant preset '{tg}', calibrated by `seat-env calibrate --target {tg}`\n"

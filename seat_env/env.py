@@ -96,7 +96,9 @@ class SeatSuspensionEnv(gym.Env):
                                              ``+-x_soft``, (m/s^2)^2 per mm^2
     x_soft            ``None`` (= x_stop)    soft stroke limit of that term, m
     f_hp              ``0.05``               corner of the v_abs estimator's high-pass, Hz
-    reward_fn         ``None``               a callable ``stats -> (r, r_wd, r_stop)``
+    normalize_wd      ``False``              divide the Wd term by the episode's mean-square
+                                             Wd-weighted base acceleration (-TFE^2 per step)
+    reward_fn         ``None``               a callable ``(stats, wd_scale) -> (r, r_wd, r_stop)``
                                              replacing :class:`WdReward`
     render_mode       ``None``               ``"rgb_array"`` draws the last seconds
     ================  =====================  =================================================
@@ -114,7 +116,7 @@ class SeatSuspensionEnv(gym.Env):
                  control_hz: float = CONTROL_HZ, sample_hz: float = 1000.0,
                  internal_hz: float = INTERNAL_HZ, stop_penalty: float = 0.5,
                  stroke_penalty: float = 0.0, x_soft: float | None = None,
-                 f_hp: float = F_HP_DEFAULT, reward_fn: Callable | None = None,
+                 normalize_wd: bool = False, f_hp: float = F_HP_DEFAULT, reward_fn: Callable | None = None,
                  record: bool = False, render_mode: str | None = None):
         params = plant if isinstance(plant, PlantParams) else load_params(plant)
         self.params: PlantParams = apply_effects(params, effects)
@@ -137,6 +139,8 @@ class SeatSuspensionEnv(gym.Env):
         self.n_samples = int(round(self.episode_s * self.sample_hz)) + 1
         self.f_hp = float(f_hp)
         self.reward_fn = reward_fn if reward_fn is not None else WdReward(stop_penalty, stroke_penalty)
+        self.normalize_wd = bool(normalize_wd)
+        self._wd_scale = 1.0
         self.x_soft = self.params.x_stop if x_soft is None else float(x_soft)
         if not (self.x_soft >= 0.0):
             raise InputError(f"x_soft must be a distance >= 0 in m, got {x_soft!r}")
@@ -196,6 +200,12 @@ class SeatSuspensionEnv(gym.Env):
             rms = float(np.sqrt(np.mean(a_base ** 2)))
         return Episode(load, rms, exc_seed, a_base)
 
+    def wd_scale_for(self, a_base: np.ndarray) -> float:
+        """Multiplier of the reward's Wd term for an episode with this excitation."""
+        if not self.normalize_wd:
+            return 1.0
+        return 1.0 / metrics.weighted_rms(a_base, self.sample_hz) ** 2
+
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         ep = self.draw_episode(self.np_random, options)
@@ -209,6 +219,7 @@ class SeatSuspensionEnv(gym.Env):
             raise InputError(f"reset: {exc}") from None
         self._rec = np.zeros((self._a_base.size, NREC)) if self.record else np.zeros((0, NREC))
         env_reset(self._W, self._a_base, self._out, self._rec)
+        self._wd_scale = self.wd_scale_for(self._a_base)
         self._steps_left = (self._a_base.size - 1) // self.samples_per_step
         self._x_max = self._x_min = 0.0
         self._history = [self._out.copy()] if self.render_mode else []
@@ -232,7 +243,7 @@ class SeatSuspensionEnv(gym.Env):
             env_step(self._W, self._a_base, self._out, u)
         self._steps_left -= 1
         st = self._stats.tolist()
-        reward, r_wd, r_stop = self.reward_fn(st)
+        reward, r_wd, r_stop = self.reward_fn(st, self._wd_scale)
         if st[ST_X_MAX] > self._x_max:
             self._x_max = st[ST_X_MAX]
         if st[ST_X_MIN] < self._x_min:

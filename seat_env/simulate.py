@@ -10,7 +10,7 @@ leaves the observation at the step's end in ``obs``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
@@ -290,7 +290,6 @@ class Setup:
     control_hz: float | None = None          # None: the controller decides at every sample
     internal_hz: float = INTERNAL_HZ
     f_hp: float = F_HP_DEFAULT                 # absolute-velocity estimator's corner, Hz
-    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def Ts(self) -> float:
@@ -314,7 +313,7 @@ def padded_wd_sos(fs: float) -> np.ndarray:
     return sos
 
 
-def _prepare(params: PlantParams, load_kg: float, fs: float):
+def _pack(params: PlantParams, load_kg: float) -> np.ndarray:
     try:
         P = K.pack(params, load_kg)
     except ValueError as exc:
@@ -342,7 +341,7 @@ def _rollout_many(params: PlantParams | Sequence[PlantParams], loads: Sequence[f
     """Batch of closed-loop rollouts (equal lengths); returns (B, N, NREC)."""
     B = len(loads)
     plist = list(params) if isinstance(params, (list, tuple)) else [params] * B
-    P = np.stack([_prepare(p, m, setup.fs) for p, m in zip(plist, loads)])
+    P = np.stack([_pack(p, m) for p, m in zip(plist, loads)])
     L = np.stack([c.law(p) for c, p in zip(controllers, plist)])
     A = np.ascontiguousarray(np.stack(a_bases), dtype=float)
     S = K.new_state(P, setup.Ts)
@@ -372,7 +371,7 @@ def _run_from_rec(name: str, a_base: np.ndarray, rec: np.ndarray, fs: float, met
 def replay_arrays(params: PlantParams, load_kg: float, a_base: np.ndarray, u: np.ndarray, fs: float,
                   internal_hz: float = INTERNAL_HZ) -> np.ndarray:
     """Open-loop trajectory (N x kernel.NR) of the model driven by ``a_base`` and ``u``."""
-    P = _prepare(params, load_kg, fs)
+    P = _pack(params, load_kg)
     S = K.new_state(P, 1.0 / fs)
     rec = np.empty((a_base.size, K.NR))
     K.integrate(S, P, np.ascontiguousarray(a_base, dtype=float), np.ascontiguousarray(u, dtype=float),

@@ -82,6 +82,7 @@ class SeatSuspensionVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator] = [seeding.np_random(None)[0] for _ in range(n)]
         self.load_kg = np.zeros(n)
         self.rms_ms2 = np.zeros(n)
+        self._wd_scale = np.ones(n)
         self._steps_per_episode = (t.n_samples - 1) // t.samples_per_step
         self._step_kernel = env_step_batch if self.num_envs >= PARALLEL_MIN_ENVS else env_step_batch_serial
         if max_episode_steps is not None:
@@ -106,6 +107,7 @@ class SeatSuspensionVectorEnv(VectorEnv):
             self._W[i, W_P:W_SOS] = K.pack(self.params, ep.load_kg)
             env_reset(self._W[i], self._a_base[i], self._out[i], _NO_REC)
             self.load_kg[i], self.rms_ms2[i] = ep.load_kg, ep.rms_ms2
+            self._wd_scale[i] = t.wd_scale_for(self._a_base[i])
         self._steps_left[rows] = self._steps_per_episode
         self._x_max[rows] = 0.0
         self._x_min[rows] = 0.0
@@ -140,9 +142,9 @@ class SeatSuspensionVectorEnv(VectorEnv):
         self._step_kernel(self._W, self._a_base, self._out, self._u, self._active)
         st = self._W[:, W_ST:W_OBS]
         if self._wdr:
-            rewards, r_wd, r_stop = self.template.reward_fn.batch(st)
+            rewards, r_wd, r_stop = self.template.reward_fn.batch(st, self._wd_scale)
         else:
-            rwd = [self.template.reward_fn(row.tolist()) for row in st]
+            rwd = [self.template.reward_fn(row.tolist(), sc) for row, sc in zip(st, self._wd_scale)]
             rewards, r_wd, r_stop = (np.array(c) for c in zip(*rwd))
         np.maximum(self._x_max, st[:, ST_X_MAX], out=self._x_max)
         np.minimum(self._x_min, st[:, ST_X_MIN], out=self._x_min)

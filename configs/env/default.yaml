@@ -13,3 +13,4 @@ stop_penalty: 0.5           # (m/s^2)^2 per mm^2 of stop penetration, squared an
 f_hp: 0.05                  # Hz, corner of the absolute-velocity estimator
 stroke_penalty: 0.0         # (m/s^2)^2 per mm^2 beyond +-x_soft (off)
 x_soft: null                # m; null = x_stop
+normalize_wd: false         # true: Wd term divided by the episode's weighted base mean square (-TFE^2)
