@@ -30,34 +30,26 @@ def _floats(text: str) -> list[float]:
     return vals
 
 
-def _positive(text: str) -> float:
+def _number(text: str, ok, what: str) -> float:
     try:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not v > 0 or v == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    if not (ok(v) and v not in (float("inf"), float("-inf"))):
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
     return v
+
+
+def _positive(text: str) -> float:
+    return _number(text, lambda v: v > 0, "a positive number")
 
 
 def _non_negative(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not v >= 0 or v == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return v
+    return _number(text, lambda v: v >= 0, "a number >= 0")
 
 
 def _finite(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if v != v or v in (float("inf"), float("-inf")):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
-    return v
+    return _number(text, lambda v: v == v, "a finite number")
 
 
 def _seeds(text: str) -> list[int]:
@@ -289,8 +281,15 @@ def cmd_demo(a: argparse.Namespace) -> int:
 
 # ----------------------------------------------------------------------------- parser
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with usage errors on one line (and a pointer to --help)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="seat-env", description="Semi-active MR-damper seat suspension: "
+    ap = _Parser(prog="seat-env", description="Semi-active MR-damper seat suspension: "
                                  "simulate, replay, benchmark, evaluate, train, diagnose.")
     from . import __version__
 
@@ -401,6 +400,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("seat-env: interrupted", file=sys.stderr)
             return 130
+        except BrokenPipeError:  # e.g. `seat-env benchmark paper | head`
+            sys.stderr.close()
+            return 0
     _print_warnings(caught)
     return code
 

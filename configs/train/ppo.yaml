@@ -1,12 +1,13 @@
 # seat-env train --algo ppo: PPO on the native vector env (SB3), CPU, one torch thread.
 # Every key can be overridden on the command line: --set hyper.learning_rate=1e-4 --set env.stroke_penalty=2
 algo: ppo
-total_timesteps: 1000000
+total_timesteps: 3000000
 n_envs: 8
 seed: 0
 torch_threads: 1
 policy: MlpPolicy
-policy_kwargs: {net_arch: [64, 64], log_std_init: -0.5}
+policy_kwargs: {net_arch: [64, 64], log_std_init: -1.0}
+policy_init_action: -1.0           # start at u_min (the passive seat at 0 V), in [-1, 1] units
 rescale_actions: true              # the policy acts in [-1, 1] -> [u_min, u_max] V
 obs_scale: [2.0, 2.0, 0.01, 0.1, 0.1, 10.0]   # a_seat, a_base, x_rel, v_rel, v_abs, u_prev
 env:                               # SeatSuspension-v0 keywords (configs/env/default.yaml for the rest)
@@ -14,8 +15,9 @@ env:                               # SeatSuspension-v0 keywords (configs/env/def
   load_kg: [55.0, 90.0]
   rms_ms2: [0.8, 2.0]
   episode_s: 30.0
+  normalize_wd: true               # Wd term as -TFE^2 per step: intensities weigh alike
   stop_penalty: 0.5
-  stroke_penalty: 0.05             # ask for less stroke before the stops: a TFE-stroke trade-off
+  stroke_penalty: 0.1              # ask for less stroke before the stops: a TFE-stroke trade-off
   x_soft: 0.004
 hyper:
   n_steps: 1024
@@ -26,6 +28,8 @@ hyper:
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
+  use_sde: true                    # state-dependent, time-correlated exploration (gSDE)
+  sde_sample_freq: 32
 eval:                              # periodic physical evaluation, logged to TensorBoard
   every_steps: 100000
   loads: [55.0, 90.0]

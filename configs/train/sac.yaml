@@ -13,8 +13,9 @@ env:
   load_kg: [55.0, 90.0]
   rms_ms2: [0.8, 2.0]
   episode_s: 30.0
+  normalize_wd: true
   stop_penalty: 0.5
-  stroke_penalty: 0.05
+  stroke_penalty: 0.1
   x_soft: 0.004
 hyper:
   learning_rate: 3.0e-4

@@ -47,6 +47,17 @@ def front_at(points: list[dict], s_tx: float, kinds: Sequence[str]) -> float | N
     return min(ok) if ok else None
 
 
+def front_or_edge(points: list[dict], s_tx: float, kinds: Sequence[str]) -> tuple[float, bool]:
+    """:func:`front_at`, or -- for a stroke below every controller's -- the TFE of the
+    controller with the least stroke (a conservative edge: the front can only rise
+    towards less stroke). Returns ``(tfe, extrapolated)``."""
+    f = front_at(points, s_tx, kinds)
+    if f is not None:
+        return f, False
+    edge = min((p for p in points if p["kind"] in kinds), key=lambda p: p["s_tx_mm"])
+    return edge["tfe"], True
+
+
 def _episode_excitations(env_kwargs: dict, rms_values, seeds) -> tuple[dict, float]:
     from ..env import SeatSuspensionEnv
 
@@ -97,11 +108,11 @@ def run_controller_benchmark(policy: str | None = None, plant: str = "paper", se
                        for j, s in enumerate(seeds)]
                 tfe = float(np.mean([x["tfe"] for x in res]))
                 stx = float(np.mean([x["s_tx_mm"] for x in res]))
-                f = front_at(classical, stx, ("constant", "skyhook"))
-                g = front_at(classical, stx, ("guard", "guard+skyhook"))
-                point["policy"] = {"tfe": tfe, "s_tx_mm": stx, "front_tfe": f,
-                                   "margin": None if f is None else f - tfe,
-                                   "guard_front_tfe": g, "margin_vs_guard": None if g is None else g - tfe}
+                f, f_edge = front_or_edge(classical, stx, ("constant", "skyhook"))
+                g, g_edge = front_or_edge(classical, stx, ("guard", "guard+skyhook"))
+                point["policy"] = {"tfe": tfe, "s_tx_mm": stx, "front_tfe": f, "margin": f - tfe,
+                                   "front_extrapolated": f_edge, "guard_front_tfe": g, "margin_vs_guard": g - tfe,
+                                   "guard_front_extrapolated": g_edge}
             points_out.append(point)
             if progress:
                 import sys
@@ -118,12 +129,12 @@ def run_controller_benchmark(policy: str | None = None, plant: str = "paper", se
 
 def summarise(points: list[dict]) -> dict[str, Any]:
     margins = [p["policy"]["margin"] for p in points]
-    below = sum(1 for m in margins if m is None or m > WIN_MARGIN)
-    worst = min((m for m in margins if m is not None), default=None)
+    below = sum(1 for m in margins if m > WIN_MARGIN)
+    worst = min(margins)
     g = [p["policy"]["margin_vs_guard"] for p in points]
     return {"points_below_front": below, "points": len(points), "worst_margin": worst,
-            "beats_front": below >= len(points) - 1 and (worst is None or worst > -0.01),
-            "points_below_guard_front": sum(1 for m in g if m is None or m > 0.0)}
+            "beats_front": below >= len(points) - 1 and worst > -0.01,
+            "points_below_guard_front": sum(1 for m in g if m > 0.0), "worst_margin_vs_guard": min(g)}
 
 
 def format_front(result: dict) -> str:
@@ -133,16 +144,16 @@ def format_front(result: dict) -> str:
     for p in result["points"]:
         zero = next(c for c in p["classical"] if c["kind"] == "constant")
         guards = [c for c in p["classical"] if c["kind"].startswith("guard")]
-        best_g = min(guards, key=lambda c: c["tfe"] - (front_at(p["classical"], c["s_tx_mm"],
-                                                                   ("constant", "skyhook")) or c["tfe"]))
-        gf = front_at(p["classical"], best_g["s_tx_mm"], ("constant", "skyhook"))
-        gtxt = f"{best_g['tfe']:.3f}@{best_g['s_tx_mm']:.1f} ({(gf - best_g['tfe']) if gf else 0:+.3f})"
+        best_g = min(guards, key=lambda c: c["tfe"] - front_or_edge(p["classical"], c["s_tx_mm"],
+                                                                     ("constant", "skyhook"))[0])
+        gf, _ = front_or_edge(p["classical"], best_g["s_tx_mm"], ("constant", "skyhook"))
+        gtxt = f"{best_g['tfe']:.3f}@{best_g['s_tx_mm']:.1f} ({gf - best_g['tfe']:+.3f})"
         ptxt = ""
         if "policy" in p:
             q = p["policy"]
-            m = "below all classical strokes" if q["margin"] is None else f"{q['margin']:+.3f} vs front"
-            mg = "" if q["margin_vs_guard"] is None else f", {q['margin_vs_guard']:+.3f} vs guards"
-            ptxt = f"TFE {q['tfe']:.3f} @ {q['s_tx_mm']:.1f} mm ({m}{mg})"
+            m = f"{q['margin']:+.3f} vs front" + (" edge*" if q["front_extrapolated"] else "")
+            mg = f"{q['margin_vs_guard']:+.3f} vs guards" + (" edge*" if q["guard_front_extrapolated"] else "")
+            ptxt = f"TFE {q['tfe']:.3f} @ {q['s_tx_mm']:.1f} mm ({m}, {mg})"
         lines.append(f"{p['load_kg']:>5.0f} {p['rms_ms2']:>5.2f}  {zero['tfe']:>8.3f} {zero['s_tx_mm']:>5.1f}  "
                      f"{gtxt:>18}  {ptxt}")
     if "summary" in result:
@@ -150,7 +161,8 @@ def format_front(result: dict) -> str:
         lines.append(f"policy below the classical front (by > {WIN_MARGIN}) at {s['points_below_front']}/{s['points']} "
                      f"points, worst margin {s['worst_margin']:+.3f}; below the guard front at "
                      f"{s['points_below_guard_front']}/{s['points']}")
-    lines.append("(margins: front TFE at the controller's own stroke minus its TFE; positive = below the front)")
+    lines.append("(margins: front TFE at the controller's own stroke minus its TFE; positive = below the front;"
+                 " edge*: less stroke than any classical controller, compared with the least-stroke one)")
     return "\n".join(lines)
 
 
