@@ -378,6 +378,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_arguments(p)
     p.set_defaults(func=cmd_train)
 
+    from .damper_fit import add_parser as add_fit_damper
+
+    add_fit_damper(sub)
+
     p = sub.add_parser("demo", help="simulate a run and print the paper benchmark",
                        description="The main job: simulate a sky-hook run, run the paper benchmark, print the table.")
     p.add_argument("--out", default="out/demo", metavar="DIR")
