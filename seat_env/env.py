@@ -149,6 +149,7 @@ class SeatSuspensionEnv(gym.Env):
         self.render_mode = render_mode
 
         p = self.params
+        self._u_lo, self._u_hi = p.u_min, p.u_max
         self.action_space = spaces.Box(np.float32(p.u_min), np.float32(p.u_max), (1,), np.float32)
         hi = np.array(OBS_LIMITS, dtype=np.float32)
         self.observation_space = spaces.Box(-hi, hi, dtype=np.float32)
@@ -235,8 +236,7 @@ class SeatSuspensionEnv(gym.Env):
             raise ValueError("SeatSuspension-v0.step: action is NaN (a voltage in V was expected)")
         if self._steps_left <= 0:
             raise RuntimeError("SeatSuspension-v0.step called after the episode ended; call reset()")
-        p = self.params
-        clipped = not (p.u_min <= u <= p.u_max)
+        clipped = not (self._u_lo <= u <= self._u_hi)
         if self.record:
             env_step_record(self._W, self._a_base, self._out, u, self._rec)
         else:
@@ -249,8 +249,9 @@ class SeatSuspensionEnv(gym.Env):
         if st[ST_X_MIN] < self._x_min:
             self._x_min = st[ST_X_MIN]
         truncated = self._steps_left <= 0
-        if reward != reward or reward in (math.inf, -math.inf):  # never hand NaN to a learner
-            reward, truncated = -1e6, True
+        if not math.isfinite(reward):
+            raise RuntimeError(f"SeatSuspension-v0: the plant left finite values at t = "
+                               f"{(self._W[W_K]) * self.Ts:.3f} s (parameters {self.params})")
         if self._history:
             self._history.append(self._out.copy())
         info = {"reward_wd": r_wd, "reward_stop": r_stop, "u_applied": st[ST_U], "u_clipped": clipped,
