@@ -27,7 +27,7 @@ def model_card(train_record: dict, front: dict, command: str, meta: dict, notes:
         lines.append(f"- **Selection**: {notes}")
     lines += [
         "",
-        f"## Evaluation (`seat-env benchmark controllers --policy agents/pretrained/best.zip`)",
+        "## Evaluation (`seat-env benchmark controllers --policy agents/pretrained/best.zip`)",
         "",
         f"Excitation seeds {front['seeds']} (never used in training), {front['duration_s']:g} s per "
         f"evaluation, control at {front['control_hz']:g} Hz; the classical front is the lowest TFE of "

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 import warnings
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Sequence
 
+from .atomic import write_json
 from .errors import InputError, SeatEnvError
 
 
@@ -67,22 +66,6 @@ def _seeds(text: str) -> list[int]:
     if not out:
         raise argparse.ArgumentTypeError("expected at least one seed")
     return out
-
-
-def write_json(path: str | os.PathLike, data: Any) -> None:
-    """Write JSON atomically (a temporary file renamed into place)."""
-    p = Path(path)
-    if p.parent and not p.parent.exists():
-        p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=p.parent or ".", prefix=f".{p.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(data, fh, indent=2)
-            fh.write("\n")
-        os.replace(tmp, p)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def _check_writable_dir(path: str, what: str) -> Path:
@@ -379,7 +362,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_train)
 
     from .damper_fit import add_parser as add_fit_damper
+    from .diagnosis.cli import add_parser as add_diagnose
 
+    add_diagnose(sub)
     add_fit_damper(sub)
 
     p = sub.add_parser("demo", help="simulate a run and print the paper benchmark",

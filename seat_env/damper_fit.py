@@ -58,7 +58,6 @@ import io
 import json
 import math
 import os
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -66,6 +65,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .atomic import atomic_write
 from .errors import InputError, SeatEnvError
 
 MODELS = ("paper", "spencer", "best")
@@ -763,22 +763,9 @@ def fit_damper(path: str | os.PathLike, x_col: str, v_col: str, u_col: str, forc
 # ============================================================================ output
 
 
-def _atomic_write(path: Path, write: Callable[[Any], None], binary: bool = False) -> None:
-    parent = path.parent if str(path.parent) else Path(".")
-    parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb" if binary else "w") as fh:
-            write(fh)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
 def write_result_json(path: str | os.PathLike, result: dict[str, Any]) -> None:
     data = {k: v for k, v in result.items() if not k.startswith("_")}
-    _atomic_write(Path(path), lambda fh: (json.dump(data, fh, indent=2), fh.write("\n")))
+    atomic_write(Path(path), lambda fh: (json.dump(data, fh, indent=2), fh.write("\n")))
 
 
 def plot_fit(path: str | os.PathLike, rec: DamperRecord, result: dict[str, Any], window_s: float = 0.5) -> None:
@@ -819,7 +806,7 @@ def plot_fit(path: str | os.PathLike, rec: DamperRecord, result: dict[str, Any],
         a.set_ylabel("force [N]")
         a.legend(fontsize=8)
     fig.tight_layout()
-    _atomic_write(Path(path), lambda fh: fig.savefig(fh, format="png"), binary=True)
+    atomic_write(Path(path), lambda fh: fig.savefig(fh, format="png"), binary=True)
     plt.close(fig)
 
 

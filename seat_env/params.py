@@ -96,7 +96,7 @@ class PlantParams:
     body2_zeta: float = 0.3
     delay_s: float = 0.0
     f_stiction: float = 0.0
-    v_stribeck: float = 0.005
+    v_stribeck: float = 0.015
     free_play_m: float = 0.0
     k_mount: float = math.inf
     c_mount: float = 0.0

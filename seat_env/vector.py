@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-import gymnasium as gym
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -23,7 +22,7 @@ from .excitation import white_noise_batch
 from .plant import kernel as K
 from .rewards import WdReward
 from .sensors import NO
-from .simulate import (ST_CONTACT, ST_DEPTH2, ST_N, ST_SUM_AW2, ST_U, ST_X_MAX, ST_X_MIN, W_K, W_OBS,
+from .simulate import (ST_CONTACT, ST_U, ST_X_MAX, ST_X_MIN, W_K, W_OBS,
                        W_P, W_S, W_SOS, W_ST, env_reset, env_step_batch, env_step_batch_serial,
                        workspace_size)
 

@@ -1,7 +1,6 @@
 """The controller front and the shipped policy."""
 
 import json
-from pathlib import Path
 
 import pytest
 

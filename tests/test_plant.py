@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 from seat_env.excitation import white_noise
-from seat_env.metrics import tfe
 from seat_env.params import PlantParams
 from seat_env.plant import kernel as K
 from seat_env.simulate import Controller, Setup, replay_arrays, rollout_criteria

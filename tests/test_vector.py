@@ -56,7 +56,6 @@ def test_vector_refusals():
 def test_sb3_trains_on_the_adapter(tmp_path):
     pytest.importorskip("stable_baselines3")
     from stable_baselines3 import PPO
-    from stable_baselines3.common.env_checker import check_env  # noqa: F401
     from stable_baselines3.common.vec_env import VecEnv
 
     from seat_env.sb3 import make_sb3_vec_env

@@ -83,6 +83,7 @@ class RunData:
     Xb: np.ndarray              # (K, nf) base segment spectra
     Sbb: np.ndarray             # (nf,) base auto-spectrum (unscaled mean |X|^2)
     band_bins: list             # per band: indices into f of the excited bins
+    excited: np.ndarray         # (nf,) bins where the stand excites
     Ym: np.ndarray              # (K, nf) measured seat segment spectra
     Tm: np.ndarray              # (nf,) measured transmissibility
     meta: dict = field(default_factory=dict)
@@ -136,28 +137,35 @@ def segment_plan(n: int, fs: float, seg_s: float = SEG_S, skip_s: float = SKIP_S
 
 
 def prepare(run: MeasuredRun, seg_s: float = SEG_S) -> RunData:
-    fs = run.fs
-    n = run.a_base.size
-    nper, starts = segment_plan(n, fs, seg_s)
+    """A measured run with its base and seat segment spectra taken."""
+    return prepare_arrays(run.name, run.fs, run.load_kg, str(run.controller["type"]), run.a_base, run.u,
+                          run.a_seat, run.x_rel, seg_s, SKIP_S, dict(run.meta))
+
+
+def prepare_arrays(name: str, fs: float, load_kg: float, controller: str, a_base, u, a_seat, x_rel,
+                   seg_s: float = SEG_S, skip_s: float = SKIP_S, meta: dict | None = None) -> RunData:
     from scipy.signal import get_window
 
+    a_base = np.ascontiguousarray(a_base, dtype=float)
+    n = a_base.size
+    nper, starts = segment_plan(n, fs, seg_s, skip_s)
     window = get_window("hann", nper)
     df = fs / nper
-    nf = int(math.floor(EDGES[-1, 1] / df)) + 2
+    nf = min(int(math.floor(EDGES[-1, 1] / df)) + 2, nper // 2 + 1)
     f = np.arange(nf) * df
-    Xb = _segment_fft(run.a_base, starts, nper, window, nf)
+    Xb = _segment_fft(a_base, starts, nper, window, nf)
     Sbb = np.mean(np.abs(Xb) ** 2, axis=0)
     inband = (f >= 0.5) & (f <= 10.0)
     ref = float(np.median(Sbb[inband])) if inband.any() else float(np.max(Sbb))
     excited = Sbb >= EXCITED_FRACTION * ref
     band_bins = [np.nonzero((f >= lo) & (f < hi) & excited)[0] for lo, hi in EDGES]
-    Ym = _segment_fft(run.a_seat, starts, nper, window, nf)
-    rd = RunData(name=run.name, fs=fs, load_kg=run.load_kg, controller=str(run.controller["type"]),
-                 a_base=np.ascontiguousarray(run.a_base, dtype=float),
-                 u=np.ascontiguousarray(run.u, dtype=float),
-                 a_seat=np.asarray(run.a_seat, dtype=float), x_rel=np.asarray(run.x_rel, dtype=float),
-                 seg_s=nper / fs, nperseg=nper, starts=starts, window=window, f=f, Xb=Xb, Sbb=Sbb,
-                 band_bins=band_bins, Ym=Ym, Tm=np.zeros(nf), meta=dict(run.meta))
+    Ym = _segment_fft(a_seat, starts, nper, window, nf)
+    rd = RunData(name=name, fs=float(fs), load_kg=float(load_kg), controller=controller, a_base=a_base,
+                 u=np.ascontiguousarray(u, dtype=float), a_seat=np.asarray(a_seat, dtype=float),
+                 x_rel=np.asarray(x_rel, dtype=float), seg_s=nper / fs, nperseg=nper, starts=starts,
+                 window=window, f=f, Xb=Xb, Sbb=Sbb, band_bins=band_bins, excited=excited, Ym=Ym,
+                 Tm=np.zeros(nf),
+                 meta=dict(meta or {}))
     rd.Tm = rd.transmissibility(Ym)
     return rd
 
@@ -205,6 +213,11 @@ def residuals(rd: RunData, db: np.ndarray) -> np.ndarray:
 
 # ------------------------------------------------------------------ the model's side
 
+#: Replay one plant at a time with the serial kernel (set in fit worker processes,
+#: which then never start numba's thread pool).
+SERIAL = False
+
+
 def replay_many(params: PlantParams | Sequence[PlantParams], rds: Sequence[RunData]) -> list[np.ndarray]:
     """The model's seat acceleration for every run (open loop, from rest),
     plants batched per sample rate through :func:`kernel.integrate_batch`."""
@@ -213,6 +226,16 @@ def replay_many(params: PlantParams | Sequence[PlantParams], rds: Sequence[RunDa
 
 
 def replay_records(plist: Sequence[PlantParams], rds: Sequence[RunData]) -> list[np.ndarray]:
+    """Model trajectories (N x kernel.NR) of the runs ``rds`` for plants ``plist``."""
+    if SERIAL or len(rds) == 1:
+        out = []
+        for params, rd in zip(plist, rds):
+            P = K.pack(params, rd.load_kg)
+            S = K.new_state(P, 1.0 / rd.fs)
+            rec = np.empty((rd.n, K.NR))
+            K.integrate(S, P, rd.a_base, rd.u, 1.0 / rd.fs, substeps(rd.fs), rec)
+            out.append(rec)
+        return out
     out: list = [None] * len(rds)
     groups: dict[float, list[int]] = {}
     for i, rd in enumerate(rds):

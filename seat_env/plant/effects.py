@@ -84,15 +84,17 @@ EFFECTS: dict[str, Effect] = {
         "transport delay between the commanded voltage and the damper driver",
         "sensor filtering, controller cycle and driver latency of semi-active seats: "
         "5-80 ms (e.g. Choi & Han 2007; MR driver datasheets)",
-        (EffectParam("delay_s", "s", 0.002, 0.12, 0.03, "transport delay"),),
+        (EffectParam("delay_s", "s", 0.01, 0.12, 0.03, "transport delay (below ~10 ms it is within "
+                                                         "the noise of 40-60 s runs)"),),
         ("delay_s",),
     ),
     "stiction": Effect(
         "stiction",
         "breakaway friction in the guides above the sliding level (Stribeck)",
         "linear-guide friction with a Stribeck rise at low speed (Armstrong-Helouvry 1991)",
-        (EffectParam("f_stiction", "N", 5.0, 150.0, 40.0, "breakaway force above f_coulomb"),
-         EffectParam("v_stribeck", "m/s", 0.001, 0.03, 0.005, "Stribeck velocity")),
+        (EffectParam("f_stiction", "N", 20.0, 150.0, 60.0, "breakaway force above f_coulomb"),
+         EffectParam("v_stribeck", "m/s", 0.01, 0.03, 0.015, "Stribeck velocity (at least v_friction: "
+                                                             "a narrower bump is flattened by the tanh)")),
         ("f_stiction", "v_stribeck"),
     ),
     "free_play": Effect(

@@ -1,0 +1,512 @@
+"""Summary-level data: a table of criteria rows in place of measured runs.
+
+Spec ``diagnosis.md``, "Summary-level data". A table (CSV or YAML) holds rows
+``load_kg, controller, rms_ms2, tfe, s_tx_mm`` (optional ``u`` for a constant
+row, optional ``name``); ``controller`` is ``constant`` (voltage ``u``,
+default the plant's ``u_min``) or ``skyhook`` (the plant's ``g_sky``,
+``u_min``, ``u_max``). YAML: a list of such mappings, or a mapping whose
+``rows`` is that list.
+
+Model side: every row is simulated closed loop under band-limited white noise
+(0.5-10 Hz) of the row's RMS, :data:`SEEDS` seeds of :data:`DURATION_S` s each,
+with the benchmark's setup (:data:`seat_env.benchmark.paper.BENCH_SETUP`, the
+same run length and setup the paper preset was calibrated with: s_tx, a
+peak-to-peak value, grows with the run's length); the row's model criteria
+are the means over seeds.
+
+Summary gap (dB): RMS over rows and both criteria of
+``20 log10(model / measured)``. Candidates are fitted to the rows' dB errors
+divided by their noise ``sigma`` (below; the maximum-likelihood fit), ranked
+and judged by the unweighted summary gap on held-out rows; the verdict also
+carries the same held-out comparison criterion by criterion
+(``verdict.by_criterion``).
+
+Noise: a measured criterion is one test, i.e. one random realisation, so it
+scatters like a single simulated run: its standard deviation is the
+seed-to-seed standard deviation ``sd`` of the simulated criterion; the model's
+mean over ``n`` seeds adds ``sd / sqrt(n)``; the table's rounding (0.001 for
+TFE, 0.1 mm for s_tx) adds ``step / sqrt(12)``; a stated transducer tolerance
+of 2 % (1 SD, :data:`TOL_TFE`, :data:`TOL_STX`) adds ``tol * value``. In dB,
+``sigma = 8.69 * sqrt(sd^2 (1 + 1/n) + step^2 / 12 + (tol value)^2) / value``.
+The noise floor is the RMS of ``sigma`` over rows and criteria (the expected
+gap of a model right but for noise).
+
+Hold-out: the ``--holdout`` table's rows; without one, leave-one-row-out
+(each row predicted by a fit on the others; the reported parameters come from
+a fit on all rows started from the fold optima).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .. import metrics
+from ..benchmark.paper import BENCH_DURATION_S, BENCH_SETUP
+from ..errors import InputError
+from ..excitation import white_noise
+from ..params import PlantParams, load_params
+from ..plant import kernel as K
+from . import fit as fitmod
+from . import gap, where
+
+COLUMNS = ("load_kg", "controller", "rms_ms2", "tfe", "s_tx_mm")
+CONTROLLERS = ("constant", "skyhook")
+#: Excitation seeds of the model's criteria (the tool's own: not the benchmark's 101-105, not the
+#: calibration's 11-18); every model is simulated on the same seeds (common random numbers).
+SEEDS = (7001, 7002)
+#: Seeds of the noise estimate (the nominal model's seed-to-seed spread of one run).
+NOISE_SEEDS = tuple(range(7001, 7009))
+DURATION_S = BENCH_DURATION_S
+SETUP = BENCH_SETUP
+TFE_STEP, STX_STEP_MM = 0.001, 0.1
+#: Stated measurement tolerance (1 SD, relative) of the stand's criteria beyond their random
+#: scatter: TFE is the ratio of two accelerometers' weighted RMS (each calibrated to about 1.5 %,
+#: ISO 16063-21 back-to-back practice: ~2 % on the ratio); s_tx rests on one displacement
+#: transducer (linearity and calibration ~2 %).
+TOL_TFE, TOL_STX = 0.02, 0.02
+#: Fit budget for tables: a start design of max(8, 4 n) points, one local search of 3 (n + 1)
+#: evaluations from the best (six residuals at most: the search converges in a few steps, and each
+#: evaluation is 2 seeds x rows closed-loop runs of 120 s).
+TABLE_BUDGET = fitmod.Budget(init_per_param=4, init_min=8, n_starts=1, ls_per_param=3, name="table")
+FINAL_BUDGET = fitmod.Budget(init_per_param=0, init_min=0, n_starts=1, ls_per_param=3, name="table-final")
+FLOOR_SHARE, SE_MULTIPLE, ABS_MIN_DB = 0.5, 3.0, 0.01
+DB = 20.0 / math.log(10.0)
+
+
+@dataclass(frozen=True)
+class Row:
+    name: str
+    load_kg: float
+    controller: str
+    rms_ms2: float
+    tfe: float
+    s_tx_mm: float
+    u: float | None = None
+
+
+# ------------------------------------------------------------------ reading
+
+def read_table(path) -> list[Row]:
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except UnicodeDecodeError:
+        raise InputError(f"{p}: not a text file") from None
+    except OSError as exc:
+        raise InputError(f"{p}: cannot be read ({exc.strerror})") from None
+    if p.suffix.lower() == ".csv":
+        raw, where_of = _csv_rows(p, text)
+    else:
+        raw, where_of = _yaml_rows(p, text)
+    if not raw:
+        raise InputError(f"{p}: the table holds no rows")
+    rows: list[Row] = []
+    names: dict[str, int] = {}
+    for i, r in enumerate(raw):
+        loc = where_of(i)
+        missing = [c for c in COLUMNS if c not in r or r[c] is None or (isinstance(r[c], str) and not r[c].strip())]
+        if missing:
+            raise InputError(f"{p}: {loc}: missing column {missing[0]!r} (need {', '.join(COLUMNS)})")
+        ctrl = str(r["controller"]).strip()
+        if ctrl not in CONTROLLERS:
+            raise InputError(f"{p}: {loc}: unknown controller {ctrl!r} (known: {', '.join(CONTROLLERS)})")
+        vals = {c: _number(p, loc, c, r[c]) for c in ("load_kg", "rms_ms2", "tfe", "s_tx_mm")}
+        u = r.get("u")
+        u = None if u is None or (isinstance(u, str) and not u.strip()) else _number(p, loc, "u", u)
+        if u is not None and ctrl != "constant":
+            raise InputError(f"{p}: {loc}: column 'u' applies to controller constant only")
+        if not 0.0 < vals["load_kg"] <= 1000.0:
+            raise InputError(f"{p}: {loc}: load_kg must be a mass in kg between 0 (excluded) and 1000, "
+                             f"got {vals['load_kg']:g}")
+        if not 0.0 < vals["rms_ms2"] <= 20.0:
+            raise InputError(f"{p}: {loc}: rms_ms2 must be a base RMS acceleration in m/s^2 in (0, 20], "
+                             f"got {vals['rms_ms2']:g}")
+        if not 0.0 < vals["tfe"] <= 10.0:
+            raise InputError(f"{p}: {loc}: tfe must be a ratio in (0, 10], got {vals['tfe']:g}")
+        if not 0.5 <= vals["s_tx_mm"] <= 1000.0:
+            raise InputError(f"{p}: {loc}: s_tx_mm must be a stroke in mm in [0.5, 1000], got "
+                             f"{vals['s_tx_mm']:g} (is it in metres?)")
+        name = str(r.get("name") or f"{ctrl}-{vals['load_kg']:g}kg-{vals['rms_ms2']:g}ms2")
+        if name in names:
+            names[name] += 1
+            name = f"{name}#{names[name]}"
+        else:
+            names[name] = 1
+        rows.append(Row(name, vals["load_kg"], ctrl, vals["rms_ms2"], vals["tfe"], vals["s_tx_mm"], u))
+    return rows
+
+
+def _number(p, loc, col, v) -> float:
+    if isinstance(v, bool):
+        raise InputError(f"{p}: {loc}: column {col!r}: {v!r} is not a number")
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise InputError(f"{p}: {loc}: column {col!r}: {v!r} is not a number") from None
+    if not math.isfinite(x):
+        raise InputError(f"{p}: {loc}: column {col!r}: {v!r} is not finite")
+    return x
+
+
+def _csv_rows(p: Path, text: str):
+    lines = [ln for ln in text.splitlines()]
+    if not lines or not lines[0].strip():
+        raise InputError(f"{p}: line 1: empty file, expected a header of column names")
+    reader = csv.reader(io.StringIO(text))
+    header = [h.strip() for h in next(reader)]
+    if "t" in header and "a_base" in header:
+        raise InputError(f"{p}: is a measured run's CSV; pass the folder that holds the run (or a criteria table)")
+    missing = [c for c in COLUMNS if c not in header]
+    if missing:
+        raise InputError(f"{p}: line 1: missing column {missing[0]!r} (need {', '.join(COLUMNS)})")
+    rows, line_nos = [], []
+    for k, cells in enumerate(reader, start=2):
+        if not any(c.strip() for c in cells):
+            continue
+        if len(cells) != len(header):
+            raise InputError(f"{p}: line {k}: {len(cells)} values for {len(header)} columns")
+        rows.append({h: c.strip() for h, c in zip(header, cells)})
+        line_nos.append(k)
+    return rows, (lambda i: f"line {line_nos[i]}")
+
+
+def _yaml_rows(p: Path, text: str):
+    import yaml
+
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise InputError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    if isinstance(data, dict):
+        if "rows" not in data:
+            raise InputError(f"{p}: expected a list of rows or a mapping with 'rows'")
+        data = data["rows"]
+    if not isinstance(data, list):
+        raise InputError(f"{p}: expected a list of rows ({', '.join(COLUMNS)})")
+    for i, r in enumerate(data):
+        if not isinstance(r, dict):
+            raise InputError(f"{p}: row {i + 1}: expected a mapping of {', '.join(COLUMNS)}")
+    return data, (lambda i: f"row {i + 1}")
+
+
+# ------------------------------------------------------------------ the model's criteria
+
+@lru_cache(maxsize=256)
+def _noise(rms: float, duration_s: float, fs: float, seed: int) -> np.ndarray:
+    a = white_noise(rms, duration_s, fs, seed=seed).a_base
+    a.setflags(write=False)
+    return a
+
+
+def _controller(row: Row, params: PlantParams):
+    from ..simulate import Controller
+
+    if row.controller == "constant":
+        return Controller("constant", u=params.u_min if row.u is None else row.u)
+    return Controller("skyhook")
+
+
+def row_criteria(params: PlantParams, rows: Sequence[Row], seeds: Sequence[int] = SEEDS,
+                 duration_s: float = DURATION_S, setup=SETUP) -> tuple[np.ndarray, np.ndarray]:
+    """(mean, sd) over seeds of [TFE, s_tx mm] per row, shape (rows, 2)."""
+    from .. import simulate as sim
+
+    jobs = [(r, s) for r in rows for s in seeds]
+    a_bases = [_noise(float(r.rms_ms2), float(duration_s), float(setup.fs), int(s)) for r, s in jobs]
+    ctrls = [_controller(r, params) for r, _ in jobs]
+    if gap.SERIAL:
+        crit = []
+        sos = sim.padded_wd_sos(setup.fs)
+        from ..filters import highpass_pole
+
+        pole = highpass_pole(setup.f_hp, setup.Ts)
+        n_sub = sim.substeps(setup.fs, setup.internal_hz)
+        for (r, _), a, c in zip(jobs, a_bases, ctrls):
+            P = K.pack(params, r.load_kg)
+            S = K.new_state(P, setup.Ts)
+            E = np.zeros(sim.NE)
+            rec = np.zeros((a.size, sim.NREC))
+            sim.rollout(S, E, P, np.ascontiguousarray(a), setup.Ts, n_sub, setup.samples_per_control,
+                        c.law(params), sos, pole, rec)
+            crit.append(metrics.criteria(a, rec[:, K.R_A_SEAT], rec[:, K.R_X], setup.fs))
+    else:
+        crit = sim.rollout_criteria(params, [r.load_kg for r, _ in jobs], a_bases, ctrls, setup)
+    vals = np.array([[c.tfe, c.s_tx_mm] for c in crit]).reshape(len(rows), len(seeds), 2)
+    return vals.mean(axis=1), vals.std(axis=1, ddof=1) if len(seeds) > 1 else np.zeros((len(rows), 2))
+
+
+def db_errors(model: np.ndarray, rows: Sequence[Row]) -> np.ndarray:
+    meas = np.array([[r.tfe, r.s_tx_mm] for r in rows])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = DB * np.log(np.maximum(model, 1e-12) / meas)
+    return np.where(np.isfinite(e), e, fitmod.BAD_DB)
+
+
+def summary_gap(e: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.asarray(e) ** 2))) if np.size(e) else float("nan")
+
+
+def noise_sigma(mean: np.ndarray, sd: np.ndarray, n_seeds: int) -> tuple[np.ndarray, np.ndarray]:
+    """(sigma of a measured value, sigma of measured - model) in dB per row and criterion."""
+    steps = np.array([TFE_STEP, STX_STEP_MM])
+    tol = np.array([TOL_TFE, TOL_STX])[None, :] * mean
+    fixed2 = (steps ** 2 / 12.0)[None, :] + tol ** 2
+    meas = DB * np.sqrt(sd ** 2 + fixed2) / mean
+    both = DB * np.sqrt(sd ** 2 * (1.0 + 1.0 / n_seeds) + fixed2) / mean
+    return meas, both
+
+
+class TableProblem:
+    """Rows of criteria: the residual is the dB error of both criteria of every
+    row, divided by its noise ``sigma`` (dB) when given (the maximum-likelihood
+    fit under the noise model: TFE, far less scattered than a peak-to-peak
+    stroke, then weighs accordingly)."""
+
+    def __init__(self, rows: Sequence[Row], sigma: np.ndarray | None = None, seeds=SEEDS,
+                 duration_s=DURATION_S, setup=SETUP):
+        self.rows, self.seeds, self.duration_s, self.setup = list(rows), tuple(seeds), duration_s, setup
+        self.sigma = None if sigma is None else np.asarray(sigma, dtype=float)
+
+    def residual(self, params: PlantParams) -> np.ndarray:
+        mean, _ = row_criteria(params, self.rows, self.seeds, self.duration_s, self.setup)
+        e = db_errors(mean, self.rows)
+        if self.sigma is not None:
+            e = e / self.sigma
+        return e.ravel() / math.sqrt(2 * len(self.rows))
+
+
+# ------------------------------------------------------------------ diagnosis
+
+def diagnose_table(table, plant, holdout, names: list[str], progress: bool, workers, budget) -> tuple[dict, dict]:
+    from tqdm import tqdm
+    import sys
+
+    from .core import SCHEMA, _r, _round_params, _round_tree, _sig, augmented_params, headline
+
+    t0 = time.perf_counter()
+    nominal = plant if isinstance(plant, PlantParams) else load_params(plant)
+    rows = read_table(table)
+    hrows = read_table(holdout) if holdout is not None else None
+    budget = budget or TABLE_BUDGET
+    if hrows is None and len(rows) < 2:
+        raise InputError(f"{table}: one row only: give a --holdout table, or at least two rows for leave-one-out")
+    if hrows is not None:
+        folds = [(list(range(len(rows))), None)]
+        method = f"holdout table: {holdout}"
+    else:
+        folds = [([j for j in range(len(rows)) if j != i], [i]) for i in range(len(rows))]
+        method = "leave-one-row-out (reported parameters: a fit on all rows, started from the fold optima)"
+    n_seeds = len(SEEDS)
+
+    # ---- nominal (means on SEEDS like every model; the spread of one run from NOISE_SEEDS)
+    nom_mean, _ = row_criteria(nominal, rows)
+    _, nom_sd = row_criteria(nominal, rows, NOISE_SEEDS)
+    e_nom = db_errors(nom_mean, rows)
+
+    # ---- fits (residuals weighted by the noise of each row and criterion)
+    _, sig_fit = noise_sigma(nom_mean, nom_sd, n_seeds)
+    fold_tasks = [(e, nominal, TableProblem([rows[i] for i in fi], sig_fit[fi]), (e, k))
+                  for e in names for k, (fi, _) in enumerate(folds)]
+    total = sum(budget.total(fitmod.Space.of(t[0]).n) + fitmod.Space.of(t[0]).n + 1 for t in fold_tasks)
+    if hrows is None:
+        total += sum(FINAL_BUDGET.total(fitmod.Space.of(e).n) + len(folds) + fitmod.Space.of(e).n + 1 for e in names)
+    bar = tqdm(total=total, desc="fitting candidates", unit="sim", file=sys.stderr, disable=not progress,
+               leave=False, mininterval=0.5)
+    t_fit0 = time.perf_counter()
+    try:
+        fits = {tuple(f["tag"]): f for f in fitmod.run_tasks(fold_tasks, budget, workers, progress, bar=bar)}
+        if hrows is None:
+            final_tasks = [(e, nominal, TableProblem(rows, sig_fit), (e, "final"),
+                            [fits[(e, k)]["params"] for k in range(len(folds))]) for e in names]
+            for f in fitmod.run_tasks(final_tasks, FINAL_BUDGET, workers, progress, bar=bar):
+                fits[tuple(f["tag"])] = f
+    finally:
+        bar.close()
+    t_fit = time.perf_counter() - t_fit0
+    final_key = (lambda e: (e, "final")) if hrows is None else (lambda e: (e, 0))
+
+    # ---- held-out predictions
+    if hrows is not None:
+        held = hrows
+        h_nom_mean, _ = row_criteria(nominal, hrows)
+        _, h_nom_sd = row_criteria(nominal, hrows, NOISE_SEEDS)
+        h_pred = {e: row_criteria(augmented_params(nominal, fits[(e, 0)]), hrows) for e in names}
+    else:
+        held = rows
+        h_nom_mean, h_nom_sd = nom_mean, nom_sd
+        h_pred = {}
+        for e in names:
+            m = np.zeros((len(rows), 2))
+            s = np.zeros((len(rows), 2))
+            for k, (_, hi) in enumerate(folds):
+                mk, sk = row_criteria(augmented_params(nominal, fits[(e, k)]), [rows[i] for i in hi])
+                m[hi], s[hi] = mk, sk
+            h_pred[e] = (m, s)
+    e_hold_nom = db_errors(h_nom_mean, held)
+    final = {e: row_criteria(augmented_params(nominal, fits[final_key(e)]), rows) for e in names}
+
+    # ---- noise
+    _, sig_all = noise_sigma(nom_mean, nom_sd, n_seeds)
+    sig_meas_h, sig_h = noise_sigma(h_nom_mean, h_nom_sd, n_seeds)
+    floor_all = summary_gap(sig_all)
+    floor_h = summary_gap(sig_h)
+
+    # ---- ranking, verdict
+    cands = []
+    for e in names:
+        f = fits[final_key(e)]
+        c = {"effect": e, "params": _round_params(f["params"]),
+             "fit_gap_db": _r(summary_gap(db_errors(final[e][0], rows))),
+             "holdout_gap_db": _r(summary_gap(db_errors(h_pred[e][0], held))),
+             "params_sd": {k: (_sig(v) if v is not None else None) for k, v in f["sd"].items()},
+             "at_bound": f["at_bound"],
+             "evaluations": int(sum(v["n_eval"] for k, v in fits.items() if k[0] == e))}
+        if hrows is None:
+            c["fold_params"] = [_round_params(fits[(e, k)]["params"]) for k in range(len(folds))]
+        cands.append(c)
+    cands.sort(key=lambda c: (c["holdout_gap_db"], c["effect"]))
+    best = cands[0]["effect"]
+    e_best = db_errors(h_pred[best][0], held)
+    g0, g1 = summary_gap(e_hold_nom), summary_gap(e_best)
+    se = _difference_sd(e_hold_nom, e_best, sig_meas_h)
+    thr = float(max(ABS_MIN_DB, FLOOR_SHARE * floor_h, SE_MULTIPLE * se))
+    named = (g0 - g1) > thr
+    runner = cands[1] if len(cands) > 1 else None
+    verdict = {"effect": best if named else "none", "gap_before_db": _r(g0), "gap_after_db": _r(g1 if named else g0),
+               "shrink": _r(1.0 - g1 / g0 if named and g0 > 0 else 0.0), "threshold_db": _r(thr),
+               "noise_floor_db": _r(floor_h), "difference_se_db": _r(se),
+               "best_candidate": {"effect": best, "gap_after_db": _r(g1), "shrink": _r(1.0 - g1 / g0 if g0 > 0 else 0.0)},
+               "runner_up": ({"effect": runner["effect"], "holdout_gap_db": runner["holdout_gap_db"]} if runner else None),
+               "rule": (f"the best held-out candidate is named when it lowers the held-out summary gap by more than "
+                        f"max({FLOOR_SHARE:g} x noise floor, {SE_MULTIPLE:g} x SD of the difference under the "
+                        f"measurements' noise, {ABS_MIN_DB:g} dB); else none")}
+    if named and g0 - floor_h > 0:
+        verdict["explained_excess"] = _r((g0 - g1) / (g0 - floor_h))
+
+    # ---- the same held-out predictions, criterion by criterion (information beside the verdict)
+    # A candidate counts for one criterion only if it does not spoil the other one (its held-out gap
+    # there is not worse than the nominal's by more than that criterion's noise threshold).
+    crit_gap = {e: np.sqrt(np.mean(db_errors(h_pred[e][0], held) ** 2, axis=0)) for e in names}
+    nom_c = np.sqrt(np.mean(e_hold_nom ** 2, axis=0))
+    fl_c = np.sqrt(np.mean(sig_h ** 2, axis=0))
+    thr_c = np.maximum(ABS_MIN_DB, FLOOR_SHARE * fl_c)
+    by_criterion = {}
+    for j, cname in enumerate(("tfe", "s_tx")):
+        other = 1 - j
+        ok = [e for e in names if crit_gap[e][other] - nom_c[other] <= thr_c[other]]
+        bc = min(ok, key=lambda e: (crit_gap[e][j], e)) if ok else None
+        after = float(crit_gap[bc][j]) if bc else float(nom_c[j])
+        gb = float(nom_c[j])
+        by_criterion[cname] = {"gap_before_db": _r(gb), "noise_floor_db": _r(fl_c[j]), "threshold_db": _r(thr_c[j]),
+                               "best": bc, "gap_after_db": _r(after), "shrink": _r(1 - after / gb if gb > 0 else 0.0),
+                               "beyond_noise": bool(bc is not None and gb - after > thr_c[j]),
+                               "holdout_gap_db": {e: _r(crit_gap[e][j]) for e in sorted(names, key=lambda e: crit_gap[e][j])},
+                               "admissible": ok,
+                               "rule": "best held-out gap on this criterion among candidates that keep the other "
+                                       "criterion's held-out gap within its threshold of the nominal's"}
+    verdict["by_criterion"] = by_criterion
+
+    # ---- where: by intensity, controller and criterion
+    row_gap = np.sqrt(np.mean(e_nom ** 2, axis=1))
+    row_floor = np.sqrt(np.mean(sig_all ** 2, axis=1))
+    excess = row_gap - row_floor
+    top = float(np.max(excess))
+    sel = [i for i in range(len(rows)) if excess[i] >= 0.5 * top] if top > 0 else list(range(len(rows)))
+    worst = where.locate_runs([r.name for r in rows], row_gap, row_floor)
+    ctrl, groups = where.locate_controller([r.controller for r in rows], row_gap, row_floor)
+    z = np.sqrt(np.mean((e_nom / sig_all) ** 2, axis=0))         # per criterion, in noise units
+    shows = [bool(zc > 2.0) for zc in z]
+    criterion = {(True, True): "both", (True, False): "tfe", (False, True): "s_tx", (False, False): "neither"}[tuple(shows)]
+    rms_sel = sorted({rows[i].rms_ms2 for i in sel})
+    mean_e = e_nom[sel].mean(axis=0)
+    kinds = sorted({r.controller for r in rows})
+    ctrl_txt = (f"in {'sky-hook' if kinds[0] == 'skyhook' else 'constant-voltage'} rows (the only controller "
+                f"in the table)" if len(kinds) == 1 else _ctrl_words(ctrl))
+    words = (f"the model {'over' if mean_e[0] > 0 else 'under'}-predicts TFE by {abs(_pct(mean_e[0])):.1f} % and "
+             f"{'over' if mean_e[1] > 0 else 'under'}-predicts s_tx by {abs(_pct(mean_e[1])):.1f} % at "
+             f"{_rng(rms_sel)} m/s^2 {ctrl_txt} (summary gap {summary_gap(e_nom):.2f} dB against a noise "
+             f"floor of {floor_all:.2f} dB; beyond its own noise: {criterion})")
+    if summary_gap(e_nom) <= floor_all:
+        words += "; the summary gap is within what the noise explains"
+    where_doc = {"band_hz": None, "runs": worst, "controller": ctrl, "time_s": None, "summary": words,
+                 "rms_ms2": [rms_sel[0], rms_sel[-1]], "criterion": criterion,
+                 "criterion_z": {"tfe": _r(z[0]), "s_tx": _r(z[1])}, "controller_groups": _round_tree(groups)}
+
+    holdout_rows = []
+    for i, r in enumerate(held):
+        holdout_rows.append({"run": r.name, "measured": {"tfe": r.tfe, "s_tx_mm": r.s_tx_mm},
+                             "nominal": {"tfe": _r(h_nom_mean[i, 0]), "s_tx_mm": _r(h_nom_mean[i, 1], 2)},
+                             "augmented": {"tfe": _r(h_pred[best][0][i, 0]), "s_tx_mm": _r(h_pred[best][0][i, 1], 2)},
+                             "rms_ms2": r.rms_ms2, "load_kg": r.load_kg, "controller": r.controller,
+                             "gap_nominal_db": _r(summary_gap(e_hold_nom[i])), "gap_augmented_db": _r(summary_gap(e_best[i]))})
+    per_row = []
+    for i, r in enumerate(rows):
+        per_row.append({"run": r.name, "controller": r.controller, "load_kg": r.load_kg, "rms_ms2": r.rms_ms2,
+                        "measured": {"tfe": r.tfe, "s_tx_mm": r.s_tx_mm},
+                        "nominal": {"tfe": _r(nom_mean[i, 0]), "s_tx_mm": _r(nom_mean[i, 1], 2)},
+                        "nominal_sd": {"tfe": _r(nom_sd[i, 0]), "s_tx_mm": _r(nom_sd[i, 1], 2)},
+                        "tfe_err": _r(nom_mean[i, 0] / r.tfe - 1.0), "s_tx_err": _r(nom_mean[i, 1] / r.s_tx_mm - 1.0),
+                        "error_db": {"tfe": _r(e_nom[i, 0]), "s_tx": _r(e_nom[i, 1])},
+                        "noise_db": {"tfe": _r(sig_all[i, 0]), "s_tx": _r(sig_all[i, 1])}})
+    t_total = time.perf_counter() - t0
+    result = {
+        "schema": SCHEMA, "where": where_doc, "candidates": cands, "verdict": verdict, "holdout": holdout_rows,
+        "augmented_effect": best, "holdout_method": method, "holdout_runs": [r.name for r in held],
+        "fit_runs": [r.name for r in rows],
+        "input": {"kind": "table", "table": str(table), "holdout": None if holdout is None else str(holdout),
+                  "plant": plant if isinstance(plant, str) else "<PlantParams>", "rows": len(rows),
+                  "holdout_rows": len(held)},
+        "gap": {"definition": "summary gap: RMS over rows and both criteria (TFE, s_tx) of 20 log10(model/measured); "
+                              f"model = mean over seeds {list(SEEDS)} of {DURATION_S:g} s closed-loop runs of band-limited "
+                              "white noise 0.5-10 Hz at the row's RMS (benchmark setup)",
+                "gap_db": _r(summary_gap(e_nom)), "noise_floor_db": _r(floor_all),
+                "tfe_err_mean_abs": _r(float(np.mean([abs(r["tfe_err"]) for r in per_row]))),
+                "s_tx_err_mean_abs": _r(float(np.mean([abs(r["s_tx_err"]) for r in per_row]))),
+                "rows": per_row},
+        "noise": {"method": "sigma per row and criterion = 8.69 sqrt(sd^2 (1 + 1/n_seeds) + step^2/12) / value, sd the "
+                            "seed-to-seed SD of one simulated run (a measurement is one run), step the table's rounding; "
+                            "floor = RMS of sigma",
+                  "fit_rows_db": _r(floor_all), "holdout_db": _r(floor_h), "threshold_db": _r(thr),
+                  "seeds": list(SEEDS), "noise_seeds": list(NOISE_SEEDS), "duration_s": DURATION_S},
+        "fit": {"budget": budget.as_dict(), "final_budget": FINAL_BUDGET.as_dict() if hrows is None else None,
+                "parameter_space": "unit box; log scale for ranges of a decade or more",
+                "search": "start design (even grid for one parameter, Latin hypercube otherwise), then least_squares "
+                          "(trf, bounded) from the best distinct starts, on the rows' dB errors divided by their "
+                          "noise sigma (ranking and verdict use the unweighted summary gap)",
+                "workers": fitmod.default_workers() if workers is None else int(workers)},
+        "timing": {"fit_s": _r(t_fit, 2), "diagnosis_s": _r(t_total, 2)},
+    }
+    result["line"] = headline(result)
+    plots = {"kind": "table", "best": best, "rows": holdout_rows,
+             "candidates": {e: h_pred[e][0].tolist() for e in names}}
+    return result, plots
+
+
+def _difference_sd(e0: np.ndarray, e1: np.ndarray, sig_meas: np.ndarray, n: int = 4000) -> float:
+    """SD of gap(e0) - gap(e1) when the measured values scatter by ``sig_meas`` (dB)."""
+    rng = np.random.default_rng(12345)
+    d = rng.normal(0.0, 1.0, (n,) + e0.shape) * sig_meas[None]
+    g0 = np.sqrt(np.mean((e0[None] - d) ** 2, axis=(1, 2)))
+    g1 = np.sqrt(np.mean((e1[None] - d) ** 2, axis=(1, 2)))
+    return float(np.std(g0 - g1))
+
+
+def _pct(db: float) -> float:
+    return 100.0 * (10 ** (db / 20.0) - 1.0)
+
+
+def _rng(vals: list) -> str:
+    return f"{vals[0]:g}" if len(vals) == 1 else f"{vals[0]:g}-{vals[-1]:g}"
+
+
+def _ctrl_words(ctrl: str) -> str:
+    return {"constant": "in constant-voltage rows", "skyhook": "in sky-hook rows"}.get(ctrl, "under all controllers")
