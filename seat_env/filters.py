@@ -8,7 +8,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sos_step(sos, zi, x):
     """One sample through a cascade of biquads (transposed direct form II, as
     ``scipy.signal.sosfilt``); ``zi`` (2 per section) is updated in place."""
@@ -26,7 +26,7 @@ def highpass_pole(f_hz: float, Ts: float) -> float:
     return math.exp(-2.0 * math.pi * f_hz * Ts) if f_hz > 0 else 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def highpass_step(y_prev, x, x_prev, pole):
     """First-order high-pass, one sample: ``y = pole * (y_prev + x - x_prev)``."""
     return pole * (y_prev + x - x_prev)

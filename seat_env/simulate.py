@@ -332,7 +332,7 @@ def simulate(params: PlantParams, load_kg: float, excitation: Excitation, contro
                             "excitation": {"kind": "white-noise" if excitation.q_base is not None
                                            else "recorded", "rms_ms2": round(excitation.rms, 6)},
                             "notes": notes or "simulated by seat-env"}
-    return _run_from_rec(name, excitation.a_base, rec, setup.fs, meta)
+    return _run_from_rec(name, excitation.a_base, rec, rec[:, R_U], setup.fs, meta)
 
 
 def _rollout_many(params: PlantParams | Sequence[PlantParams], loads: Sequence[float],
@@ -359,13 +359,15 @@ def rollout_criteria(params, loads, a_bases, controllers, setup: Setup) -> list[
     return [metrics.criteria(a, r[:, K.R_A_SEAT], r[:, K.R_X], setup.fs) for a, r in zip(a_bases, rec)]
 
 
-def _run_from_rec(name: str, a_base: np.ndarray, rec: np.ndarray, fs: float, meta: dict) -> MeasuredRun:
+def _run_from_rec(name: str, a_base: np.ndarray, rec: np.ndarray, u: np.ndarray, fs: float,
+                  meta: dict) -> MeasuredRun:
+    """A measured run whose columns are rows of one contiguous copy of ``rec`` (N x >= NR)."""
+    cols = np.ascontiguousarray(rec[:, :K.NR].T)
     t = np.arange(a_base.size) / fs
-    return MeasuredRun(name=name, t=t, a_base=np.asarray(a_base, dtype=float).copy(),
-                       a_seat=rec[:, K.R_A_SEAT].copy(), x_rel=rec[:, K.R_X].copy(),
-                       u=rec[:, R_U].copy(), meta=meta,
-                       extra={"i": rec[:, K.R_I].copy(), "f_damper": rec[:, K.R_F_MR].copy(),
-                              "v_rel": rec[:, K.R_V].copy(), "v_abs": rec[:, K.R_V_ABS].copy()})
+    return MeasuredRun(name=name, t=t, a_base=np.array(a_base, dtype=float), a_seat=cols[K.R_A_SEAT],
+                       x_rel=cols[K.R_X], u=np.array(u, dtype=float), meta=meta,
+                       extra={"i": cols[K.R_I], "f_damper": cols[K.R_F_MR], "v_rel": cols[K.R_V],
+                              "v_abs": cols[K.R_V_ABS]})
 
 
 def replay_arrays(params: PlantParams, load_kg: float, a_base: np.ndarray, u: np.ndarray, fs: float,
@@ -383,9 +385,8 @@ def replay(params: PlantParams, run: MeasuredRun, internal_hz: float = INTERNAL_
     """The model's run for a measured one: its ``a_base`` and its recorded ``u``
     drive the model open loop from rest; same name, same sidecar (noted)."""
     rec = replay_arrays(params, run.load_kg, run.a_base, run.u, run.fs, internal_hz)
-    out = np.column_stack([rec, run.u])
     meta = dict(run.meta)
     meta["notes"] = (f"seat-env replay of {run.name} through the model; " + str(run.meta.get("notes", ""))).strip()
-    result = _run_from_rec(run.name, run.a_base, out, run.fs, meta)
+    result = _run_from_rec(run.name, run.a_base, rec, run.u, run.fs, meta)
     result.t = run.t.copy()
     return result
