@@ -193,17 +193,19 @@ def env_reset(W, a_base, out, rec):
 @njit(cache=True, fastmath={"contract", "arcp", "nsz"}, parallel=True)
 def env_step_batch(W, a_base, out, u, active):
     """:func:`env_step` for every row ``b`` of ``W`` with ``active[b]``, in threads."""
+    no_rec = np.empty((0, NREC))  # one allocation per call, not one per plant in the threads
     for b in prange(W.shape[0]):
         if active[b]:
-            env_step(W[b], a_base[b], out[b], u[b])
+            env_step_record(W[b], a_base[b], out[b], u[b], no_rec)
 
 
 @njit(**_HOT)
 def env_step_batch_serial(W, a_base, out, u, active):
     """:func:`env_step_batch` on the calling thread (cheaper for small batches)."""
+    no_rec = np.empty((0, NREC))
     for b in range(W.shape[0]):
         if active[b]:
-            env_step(W[b], a_base[b], out[b], u[b])
+            env_step_record(W[b], a_base[b], out[b], u[b], no_rec)
 
 
 @njit(**_HOT)
