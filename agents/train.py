@@ -70,7 +70,7 @@ def evaluate_policy_batch(model, cfg: dict, loads, rms_values, duration_s: float
     from seat_env.simulate import ST_N, ST_SUM_AW2, W_OBS, W_ST
     from seat_env.vector import SeatSuspensionVectorEnv
 
-    from .evaluate import excitation_seed_for
+    from agents.evaluate import excitation_seed_for
 
     conds = [(float(m), float(r)) for m in loads for r in rms_values]
     env_kw = dict(cfg.get("env", {}))
@@ -216,7 +216,7 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
 
 
 def save_policy(model, path: Path, cfg: dict, vec, timesteps: int, seed: int, extra: dict | None = None) -> None:
-    from .policy import write_metadata
+    from agents.policy import write_metadata
 
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.zip")

@@ -30,8 +30,10 @@ velocity well below the guides' ``v_friction``: the kernel multiplies the
 Stribeck term by ``tanh(v / v_friction)``).
 
 The file ends with the paper's Table 2 as a summary-level case (verdict
-``none`` expected; the standard table budget, about 1.5 min on 2 cores) and,
-marked slow, Table 3.
+``none`` expected; the standard table budget, about 1.5 min on 2 cores) and
+Table 3, both marked slow (``make test-slow``, about 4 min together) to keep
+the default suite within its 10-minute budget; the default run covers the
+summary-level reader and its refusals (tests/test_diagnosis.py).
 
 Fit budget: :data:`seat_env.diagnosis.fit.QUICK` (start design of 6 points per
 parameter, at least 8; two local searches of 6 (n + 1) evaluations), so that
@@ -216,6 +218,7 @@ def test_two_mass_body_is_named_by_one_mass_candidate(tmp_path):
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_table2_measurement_is_explained_by_noise(tmp_path):
     """Table 2 (rigid 55 kg weights, sky-hook): the preset was calibrated to the paper's simulation
     column, which the paper finds within 0.6-4.9 % (TFE) and 0.7-6.9 % (s_tx) of the measurement; the

@@ -183,11 +183,12 @@ def vector_rates(window_s: float, sizes=(1, 16, 256, 1024), sync_sizes=(16, 64))
 
 
 def run_speed(quick: bool = False) -> dict:
-    window = 0.3 if quick else 1.0
-    rounds = 3 if quick else 5
+    window = 0.2 if quick else 1.0
+    rounds = 2 if quick else 5
     result = {"env_step": env_step_rates(rounds, window), "kernel_plant_steps_per_s": kernel_rate(window),
               "replay_60s_1khz": replay_time(5 if quick else 20), "first_step": first_step_time(),
-              "vector": vector_rates(window, sizes=(1, 16, 256) if quick else (1, 16, 256, 1024))}
+              "vector": vector_rates(window, sizes=(1, 16) if quick else (1, 16, 256, 1024),
+                                     sync_sizes=(16,) if quick else (16, 64))}
     return result
 
 
