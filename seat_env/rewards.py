@@ -18,9 +18,6 @@ from dataclasses import dataclass
 
 from .simulate import ST_DEPTH2, ST_N, ST_SOFT2, ST_SUM_AW2
 
-#: Names of the reward terms as they appear in ``info``.
-TERMS = ("reward_wd", "reward_stop")
-
 
 @dataclass(frozen=True)
 class WdReward:

@@ -22,7 +22,6 @@ from __future__ import annotations
 O_A_SEAT, O_A_BASE, O_X_REL, O_V_REL, O_V_ABS, O_U_PREV = range(6)
 NO = 6
 OBS_NAMES = ("a_seat", "a_base", "x_rel", "v_rel", "v_abs", "u_prev")
-OBS_UNITS = ("m/s^2", "m/s^2", "m", "m/s", "m/s", "V")
 
 #: Sensor ranges used as the observation space's bounds; readings saturate there.
 OBS_LIMITS = (50.0, 50.0, 0.25, 5.0, 5.0, 100.0)

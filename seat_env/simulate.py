@@ -273,16 +273,6 @@ class Controller:
         return {"type": "other", "name": "stroke-guard", "x_guard": self.x_guard,
                 "on_skyhook": self.guard_on_skyhook, "g_sky": g, "u_min": lo, "u_max": hi}
 
-    @classmethod
-    def from_meta(cls, ctrl: dict[str, Any]) -> "Controller":
-        kind = ctrl["type"]
-        if kind == "constant":
-            return cls("constant", u=float(ctrl["u"]))
-        if kind == "skyhook":
-            return cls("skyhook", g_sky=float(ctrl["g_sky"]), u_min=ctrl.get("u_min"),
-                       u_max=ctrl.get("u_max"))
-        raise InputError(f"controller {ctrl.get('name', kind)!r} cannot be re-created for a simulation")
-
 
 @dataclass
 class Setup:

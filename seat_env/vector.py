@@ -22,7 +22,7 @@ from .excitation import white_noise_batch
 from .plant import kernel as K
 from .rewards import WdReward
 from .sensors import NO
-from .simulate import (ST_CONTACT, ST_U, ST_X_MAX, ST_X_MIN, W_K, W_OBS,
+from .simulate import (ST_CONTACT, ST_U, ST_X_MAX, ST_X_MIN, W_OBS,
                        W_P, W_S, W_SOS, W_ST, env_reset, env_step_batch, env_step_batch_serial,
                        workspace_size)
 
@@ -176,7 +176,3 @@ class SeatSuspensionVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs):
         pass
-
-    @property
-    def sample_index(self) -> np.ndarray:
-        return self._W[:, W_K].astype(np.int64)

@@ -54,3 +54,15 @@ def test_bad_excitation_settings(kw):
     args.update(kw)
     with pytest.raises(InputError):
         white_noise(**args)
+
+
+def test_recorded_base_acceleration_from_a_run(tmp_path, paper):
+    from seat_env.excitation import from_run
+    from seat_env.runs import write_run
+    from seat_env.simulate import Controller, simulate
+
+    ex = white_noise(1.2, 12.0, 500.0, seed=4)
+    write_run(simulate(paper, 55.0, ex, Controller("constant", u=1.0), name="rec"), tmp_path)
+    got = from_run(tmp_path / "rec.csv")
+    assert got.fs == pytest.approx(500.0)
+    np.testing.assert_allclose(got.a_base, ex.a_base, rtol=1e-8, atol=1e-9)

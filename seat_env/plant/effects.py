@@ -115,17 +115,6 @@ EFFECTS: dict[str, Effect] = {
     ),
 }
 
-#: Off values of every effect field (what PlantParams defaults to).
-_OFF = {f: getattr(PlantParams(), f) for e in EFFECTS.values() for f in e.keys()}
-
-
-def effect_of_key(key: str) -> str:
-    for name, e in EFFECTS.items():
-        if key in e.keys():
-            return name
-    raise InputError(f"{key!r} is not a parameter of any effect")
-
-
 def apply_effects(params: PlantParams, effects: Mapping[str, Mapping[str, Any]] | None) -> PlantParams:
     """``params`` with the given effects switched on.
 
@@ -153,17 +142,6 @@ def apply_effects(params: PlantParams, effects: Mapping[str, Mapping[str, Any]] 
             except (TypeError, ValueError):
                 raise InputError(f"effect {name!r}: {p.key} must be a number, got {val!r}") from None
     return params.replace(**changes)
-
-
-def active_effects(params: PlantParams) -> list[str]:
-    """Names of the effects switched on in ``params``."""
-    on = []
-    for name, eff in EFFECTS.items():
-        lead = {"human_body": "body_mass_ratio", "control_delay": "delay_s", "stiction": "f_stiction",
-                "free_play": "free_play_m", "mount_compliance": "k_mount"}[name]
-        if getattr(params, lead) != _OFF[lead]:
-            on.append(name)
-    return on
 
 
 def parse_effect_spec(text: str) -> tuple[str, dict[str, float]]:
