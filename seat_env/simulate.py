@@ -40,7 +40,7 @@ NST = 8
 R_U = K.NR
 NREC = K.NR + 1
 
-_HOT = dict(cache=True, fastmath={"contract", "arcp", "nsz"})
+_HOT = dict(cache=True)  # strict IEEE, as the kernel (see plant/kernel.py)
 
 
 def substeps(fs: float, internal_hz: float = INTERNAL_HZ) -> int:
@@ -190,7 +190,7 @@ def env_reset(W, a_base, out, rec):
         rec[0, R_U] = 0.0
 
 
-@njit(cache=True, fastmath={"contract", "arcp", "nsz"}, parallel=True)
+@njit(cache=True, parallel=True)
 def env_step_batch(W, a_base, out, u, active):
     """:func:`env_step` for every row ``b`` of ``W`` with ``active[b]``, in threads."""
     no_rec = np.empty((0, NREC))  # one allocation per call, not one per plant in the threads
@@ -228,7 +228,7 @@ def rollout(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, rec):
     rec[N - 1, R_U] = u
 
 
-@njit(cache=True, fastmath={"contract", "arcp", "nsz"}, parallel=True)
+@njit(cache=True, parallel=True)
 def rollout_batch(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, rec):
     """:func:`rollout` over a batch (rows of S, E, P, a_base, L, rec) in parallel."""
     for b in prange(S.shape[0]):

@@ -37,9 +37,10 @@ from numba import njit, prange
 if "NUMBA_THREADING_LAYER" not in os.environ and numba.config.THREADING_LAYER == "default":
     numba.config.THREADING_LAYER = "workqueue"
 
-# Floating-point contraction and reciprocal multiplication only: NaN/inf keep
-# their IEEE meaning (the voltage clip relies on it).
-_FM = {"contract", "arcp", "nsz"}
+# Strict IEEE arithmetic (no fused multiply-add, no reassociation): the same
+# inputs give the same bits whichever caller the kernel is inlined into, so the
+# vector env equals N single envs bit for bit. The reciprocals are packed in P.
+_FM = False
 _HOT = dict(cache=True, fastmath=_FM)
 _INLINE = dict(cache=True, fastmath=_FM, inline="always")
 
