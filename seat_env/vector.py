@@ -83,6 +83,10 @@ class SeatSuspensionVectorEnv(VectorEnv):
         self.rms_ms2 = np.zeros(n)
         self._wd_scale = np.ones(n)
         self._steps_per_episode = (t.n_samples - 1) // t.samples_per_step
+        every = np.ones(n, dtype=bool)
+        every.flags.writeable = False
+        self._info_masks = {f"_{k}": every for k in
+                            ("reward_wd", "reward_stop", "u_applied", "u_clipped", "stop_contact", "s_tx_mm")}
         self._step_kernel = env_step_batch if self.num_envs >= PARALLEL_MIN_ENVS else env_step_batch_serial
         if max_episode_steps is not None:
             self._steps_per_episode = min(self._steps_per_episode, int(max_episode_steps))
@@ -170,8 +174,7 @@ class SeatSuspensionVectorEnv(VectorEnv):
             obs[rows] = self._out[rows]
         else:
             self._autoreset |= truncated | terminated
-        infos.update({f"_{k}": np.ones(self.num_envs, dtype=bool) for k in
-                      ("reward_wd", "reward_stop", "u_applied", "u_clipped", "stop_contact", "s_tx_mm")})
+        infos.update(self._info_masks)
         return obs, rewards, terminated, truncated, infos
 
     def close_extras(self, **kwargs):

@@ -32,10 +32,14 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-# The batched kernels launch threads at every call; OpenMP's barrier stalls for
-# milliseconds on a loaded machine, numba's own workqueue does not.
+# The batched kernels launch threads at every env step (~1 ms of work). OpenMP's
+# workers spin briefly before they sleep, so a launch does not wait for a sleeping
+# core to wake; numba's workqueue always sleeps, and on a virtual machine the
+# wake-up costs about as much as the work. A short spin keeps a loaded machine
+# from losing cores to idle spinners. Users' own settings win.
+os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 if "NUMBA_THREADING_LAYER" not in os.environ and numba.config.THREADING_LAYER == "default":
-    numba.config.THREADING_LAYER = "workqueue"
+    numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
 # Strict IEEE arithmetic (no fused multiply-add, no reassociation): the same
 # inputs give the same bits whichever caller the kernel is inlined into, so the
