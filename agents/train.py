@@ -24,6 +24,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from seat_env.atomic import check_target
 from seat_env.config import load_config, merge, parse_overrides
 from seat_env.errors import InputError
 
@@ -121,6 +122,7 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
         raise InputError("--total-timesteps and --n-envs must be positive")
     run_name = name or f"{algo}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
     run_dir = Path(logdir) if logdir else ROOT_RUNS / run_name
+    check_target(run_dir, "--logdir", folder=True)
     if run_dir.exists() and any(run_dir.iterdir()):
         raise InputError(f"{run_dir}: log folder exists and is not empty (choose --name or --logdir)")
 

@@ -8,6 +8,32 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable
 
+from .errors import InputError
+
+
+def check_target(path: str | os.PathLike | None, option: str, folder: bool = False) -> Path | None:
+    """Refuse an output target before any work: ``path`` (a file, or with ``folder``
+    a folder) must be creatable in its nearest existing folder. Returns the path."""
+    if path is None:
+        return None
+    p = Path(path)
+    if folder and p.exists() and not p.is_dir():
+        raise InputError(f"{path}: {option} exists and is not a folder")
+    if not folder and p.is_dir():
+        raise InputError(f"{path}: {option} names a folder, not a file")
+    anc = p if folder else (p.parent if str(p.parent) else Path("."))
+    while not anc.exists() and anc != anc.parent:
+        anc = anc.parent
+    if not anc.is_dir():
+        raise InputError(f"{path}: {option}: {anc} is not a folder")
+    try:  # a real probe: permissions alone do not tell (root, read-only mounts, /proc)
+        fd, probe = tempfile.mkstemp(dir=anc, prefix=".seat-env-probe.")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise InputError(f"{path}: {option}: cannot write in {anc} ({exc.strerror})") from None
+    return p
+
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Any], Any], binary: bool = False) -> None:
     """Call ``write(fh)`` on a temporary file beside ``path``, then rename it to ``path``."""

@@ -13,7 +13,7 @@ import warnings
 from pathlib import Path
 from typing import Sequence
 
-from .atomic import write_json
+from .atomic import check_target, write_json
 from .errors import InputError, SeatEnvError
 
 
@@ -68,24 +68,6 @@ def _seeds(text: str) -> list[int]:
     return out
 
 
-def _check_writable_dir(path: str, what: str) -> Path:
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise InputError(f"{path}: {what} exists and is not a folder")
-    return p
-
-
-def _check_json_target(path: str | None) -> None:
-    if path is None:
-        return
-    p = Path(path)
-    if p.exists() and p.is_dir():
-        raise InputError(f"{path}: --json names a folder, not a file")
-    parent = p.parent if str(p.parent) else Path(".")
-    if parent.exists() and not parent.is_dir():
-        raise InputError(f"{path}: parent {parent} is not a folder")
-
-
 def _effects(items: Sequence[str] | None) -> dict[str, dict[str, float]]:
     from .plant.effects import parse_effect_spec
 
@@ -114,7 +96,7 @@ def cmd_simulate(a: argparse.Namespace) -> int:
 
     effects = _effects(a.effect)
     params = _plant(a.plant, effects)
-    out = _check_writable_dir(a.out, "--out")
+    out = check_target(a.out, "--out", folder=True)
     if a.controller == "constant":
         ctrl = Controller("constant", u=params.u_min if a.u is None else a.u)
     else:
@@ -139,7 +121,7 @@ def cmd_replay(a: argparse.Namespace) -> int:
     from .simulate import replay
 
     params = _plant(a.plant, _effects(a.effect))
-    out = _check_writable_dir(a.out, "--out")
+    out = check_target(a.out, "--out", folder=True)
     run = read_run(a.run)
     src = run_stem(Path(a.run).resolve())
     if out.resolve() == src.parent:
@@ -156,7 +138,7 @@ def cmd_replay(a: argparse.Namespace) -> int:
 
 
 def cmd_benchmark(a: argparse.Namespace) -> int:
-    _check_json_target(a.json)
+    check_target(a.json, "--json")
     if a.which == "paper":
         from .benchmark.paper import BENCH_DURATION_S, BENCH_SEEDS, format_table, run_paper_benchmark
 
@@ -167,7 +149,7 @@ def cmd_benchmark(a: argparse.Namespace) -> int:
         from .benchmark.controllers import format_front, run_controller_benchmark
 
         if a.plot:
-            _check_json_target(a.plot)
+            check_target(a.plot, "--plot")
         result = run_controller_benchmark(policy=a.policy, plant=a.plant, seeds=a.seeds,
                                           duration_s=a.duration, plot=a.plot)
         print(format_front(result))
@@ -180,7 +162,7 @@ def cmd_evaluate(a: argparse.Namespace) -> int:
     from agents.base import load_agent
     from agents.evaluate import evaluate
 
-    _check_json_target(a.json)
+    check_target(a.json, "--json")
     effects = _effects(a.effect)
     model = _plant(a.plant)
     if a.agent != "constant" and a.u is not None:
@@ -202,7 +184,7 @@ def cmd_evaluate(a: argparse.Namespace) -> int:
 def cmd_bench(a: argparse.Namespace) -> int:
     from .benchmark.speed import format_speed, run_speed
 
-    _check_json_target(a.json)
+    check_target(a.json, "--json")
     result = run_speed(quick=a.quick)
     print(format_speed(result))
     if a.json:
@@ -214,7 +196,7 @@ def cmd_calibrate(a: argparse.Namespace) -> int:
     from . import calibrate
 
     if a.out:
-        _check_json_target(a.out)
+        check_target(a.out, "--out")
     start = a.start or ("paper" if a.target == "paper" else "passive")
 
     def progress(n: int, best: float) -> None:
@@ -246,7 +228,7 @@ def cmd_demo(a: argparse.Namespace) -> int:
     from .runs import write_run
     from .simulate import Controller, simulate
 
-    out = _check_writable_dir(a.out, "--out")
+    out = check_target(a.out, "--out", folder=True)
     params = load_params("paper")
     print("1. Simulating 60 s of the paper's seat (55 kg, sky-hook, 1.36 m/s^2) ...")
     run = simulate(params, 55.0, white_noise(1.36, 60.0, 1000.0, seed=7), Controller("skyhook"),
@@ -377,7 +359,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    return run_command(parser.parse_args(argv))
+
+
+def run_command(args: argparse.Namespace) -> int:
+    """Run a parsed command with the project's error convention: bad input, an
+    unwritable path or too little memory is one line on stderr and exit 2."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -386,12 +373,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             _print_warnings(caught)
             print(f"seat-env: error: {exc}", file=sys.stderr)
             return 2
+        except MemoryError:
+            _print_warnings(caught)
+            print("seat-env: error: not enough memory for this job (shorten --duration or lower --fs)",
+                  file=sys.stderr)
+            return 2
+        except OSError as exc:
+            if isinstance(exc, BrokenPipeError):  # e.g. `seat-env benchmark paper | head`
+                sys.stderr.close()
+                return 0
+            _print_warnings(caught)
+            where = f"{exc.filename}: " if exc.filename else ""
+            print(f"seat-env: error: {where}{exc.strerror or exc}", file=sys.stderr)
+            return 2
         except KeyboardInterrupt:
             print("seat-env: interrupted", file=sys.stderr)
             return 130
-        except BrokenPipeError:  # e.g. `seat-env benchmark paper | head`
-            sys.stderr.close()
-            return 0
     _print_warnings(caught)
     return code
 

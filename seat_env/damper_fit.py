@@ -65,7 +65,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .atomic import atomic_write
+from .atomic import atomic_write, check_target
 from .errors import InputError, SeatEnvError
 
 MODELS = ("paper", "spencer", "best")
@@ -838,29 +838,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def _check_out(path: str | None, option: str) -> None:
-    if path is None:
-        return
-    p = Path(path)
-    if p.is_dir():
-        _fail(f"{path}: {option} names a folder, not a file")
-    parent = p.parent if str(p.parent) else Path(".")
-    for anc in [parent, *parent.parents]:
-        if anc.exists():
-            if not anc.is_dir():
-                _fail(f"{path}: {option}: {anc} is not a folder")
-            if not os.access(anc, os.W_OK):
-                _fail(f"{path}: {option}: folder {anc} is not writable")
-            break
-
-
 def cmd_fit_damper(args: argparse.Namespace) -> int:
     """Handler of ``seat-env fit-damper``; ``args`` needs ``file, x, v, u, force``
     (the other options default as on the command line)."""
     g = lambda k, d=None: getattr(args, k, d)  # noqa: E731
     json_out, plot_out = g("json"), g("plot")
-    _check_out(json_out, "--json")
-    _check_out(plot_out, "--plot")
+    check_target(json_out, "--json")
+    check_target(plot_out, "--plot")
     if plot_out is not None and not str(plot_out).lower().endswith(".png"):
         _fail(f"{plot_out}: --plot writes PNG; name the file *.png")
     holdout = g("holdout", 0.3)

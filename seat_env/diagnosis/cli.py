@@ -15,10 +15,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-import warnings
 from typing import Sequence
 
-from ..errors import InputError, SeatEnvError
+from ..errors import InputError
 
 DESCRIPTION = ("Where do the model and the measured runs disagree, which missing effect explains it, and how "
                "much better does the model get on held-out runs? RUNS_DIR is a folder of measured runs "
@@ -94,24 +93,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """``seat-env diagnose`` on its own (``python -m seat_env.diagnosis diagnose ...``), with the
     project's error convention: one line on stderr and exit 2 for bad input."""
-    from ..runs import RunWarning
-
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] != "diagnose":
         argv = ["diagnose"] + argv
-    args = build_parser().parse_args(argv)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            code = args.func(args)
-        except SeatEnvError as exc:
-            code = 2
-            msg = f"seat-env: error: {exc}"
-        else:
-            msg = None
-    for w in caught:
-        if issubclass(w.category, RunWarning):
-            print(f"seat-env: warning: {w.message}", file=sys.stderr)
-    if msg:
-        print(msg, file=sys.stderr)
-    return code
+    from ..cli import run_command
+
+
+    return run_command(build_parser().parse_args(argv))

@@ -29,6 +29,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..atomic import check_target
 from ..errors import InputError, RunFormatError
 from ..params import PlantParams, load_params
 from ..plant.effects import EFFECTS
@@ -40,21 +41,6 @@ TABLE_SUFFIXES = (".csv", ".yaml", ".yml")
 
 
 # ------------------------------------------------------------------ inputs
-
-def check_outputs(json_out, report_dir) -> None:
-    """Refuse unusable output targets before any work (nothing is written on refusal)."""
-    if json_out is not None:
-        p = Path(json_out)
-        if p.is_dir():
-            raise InputError(f"{json_out}: --json names a folder, not a file")
-        parent = p.parent if str(p.parent) else Path(".")
-        if parent.exists() and not parent.is_dir():
-            raise InputError(f"{json_out}: parent {parent} is not a folder")
-    if report_dir is not None:
-        p = Path(report_dir)
-        if p.exists() and not p.is_dir():
-            raise InputError(f"{report_dir}: --report exists and is not a folder")
-
 
 def source_kind(path, what: str = "RUNS_DIR") -> str:
     """``runs`` for a folder, ``table`` for a CSV/YAML table file."""
@@ -139,7 +125,8 @@ def run_diagnosis(runs_dir_or_table, plant: str | PlantParams = "paper", holdout
     (schema ``seat-env/diagnosis/1``); writes it to ``json_out`` and a report
     to ``report_dir`` when given, only after everything succeeded."""
     t_start = time.perf_counter()
-    check_outputs(json_out, report_dir)
+    check_target(json_out, "--json")
+    check_target(report_dir, "--report", folder=True)
     kind = source_kind(runs_dir_or_table)
     if holdout is not None:
         hk = source_kind(holdout, "--holdout")
