@@ -59,8 +59,8 @@ class SeatSuspensionEnv(gym.Env):
 
     **Action** ``Box(u_min, u_max, (1,))``: the damper control voltage in V, held
     over the control step. Values outside the box are clipped as the driver does
-    (eq. 7), +-inf included, and counted in ``info["u_clipped"]``; NaN raises
-    ``ValueError``.
+    (eq. 7), +-inf included, and counted in ``info["u_clipped"]``; NaN, or anything
+    but one number, raises ``ValueError``.
 
     **Observation** ``Box(6,)`` float32, the seat's sensors at the end of the step
     (table in :mod:`seat_env.sensors`): a_seat, a_base, x_rel, v_rel, v_abs
@@ -124,7 +124,15 @@ class SeatSuspensionEnv(gym.Env):
         self.rms_range = _as_range(rms_ms2, "rms_ms2")
         if self.rms_range[0] <= 0:
             raise InputError(f"rms_ms2 must be positive, got {rms_ms2!r}")
-        self.band_hz = (float(band_hz[0]), float(band_hz[1]))
+        for name, hz in (("sample_hz", sample_hz), ("control_hz", control_hz), ("internal_hz", internal_hz)):
+            if not (isinstance(hz, (int, float, np.integer, np.floating)) and math.isfinite(hz) and hz > 0):
+                raise InputError(f"{name} must be a positive number of Hz, got {hz!r}")
+        try:
+            self.band_hz = (float(band_hz[0]), float(band_hz[1]))
+        except (TypeError, ValueError, IndexError):
+            raise InputError(f"band_hz must be (low, high) in Hz, got {band_hz!r}") from None
+        if not (0 < self.band_hz[0] < self.band_hz[1] < 0.5 * sample_hz):
+            raise InputError(f"band_hz {band_hz!r} must satisfy 0 < low < high < sample_hz / 2")
         if not (episode_s > metrics.SKIP_S):
             raise InputError(f"episode_s must exceed {metrics.SKIP_S} s, got {episode_s!r}")
         self.episode_s = float(episode_s)
@@ -228,10 +236,13 @@ class SeatSuspensionEnv(gym.Env):
         return self._out.copy(), info
 
     def step(self, action):
-        if isinstance(action, np.ndarray):
-            u = float(action.flat[0])
-        else:
-            u = float(np.asarray(action, dtype=np.float64).reshape(-1)[0])
+        try:
+            a = action if isinstance(action, np.ndarray) else np.asarray(action, dtype=np.float64)
+            if action is None or a.size != 1 or a.dtype == object:
+                raise ValueError
+            u = float(a.flat[0])
+        except (TypeError, ValueError):
+            raise ValueError(f"SeatSuspension-v0.step: action must be one voltage in V, got {action!r}") from None
         if u != u:
             raise ValueError("SeatSuspension-v0.step: action is NaN (a voltage in V was expected)")
         if self._steps_left <= 0:

@@ -132,7 +132,11 @@ class SeatSuspensionVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ steps
     def step(self, actions):
-        u = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)[:, 0]
+        try:
+            u = np.asarray(actions, dtype=np.float64).reshape(self.num_envs)
+        except (TypeError, ValueError):
+            raise ValueError(f"SeatSuspension-v0 vector step: actions must be {self.num_envs} voltages in V "
+                             f"(shape ({self.num_envs}, 1)), got {np.shape(actions)}") from None
         bad = np.isnan(u)
         if bad.any():
             raise ValueError(f"SeatSuspension-v0 vector step: action of env {int(np.argmax(bad))} is NaN")

@@ -106,6 +106,16 @@ def test_actions_nan_inf_and_out_of_range():
     assert info["u_clipped"] and info["u_applied"] == env.params.u_min
     _, _, _, _, info = env.step(np.array([0.5 * env.params.u_max]))
     assert not info["u_clipped"]
+    for bad in (np.array([1.0, 2.0]), None, "x", [[1.0], [2.0]]):
+        with pytest.raises(ValueError, match="one voltage"):
+            env.step(bad)
+
+
+@pytest.mark.parametrize("kw, match", [({"control_hz": 0}, "control_hz"), ({"sample_hz": float("nan")}, "sample_hz"),
+                                       ({"band_hz": (0.5, 600.0)}, "band_hz"), ({"band_hz": 5}, "band_hz")])
+def test_bad_rates_and_band_are_refused(kw, match):
+    with pytest.raises(InputError, match=match):
+        SeatSuspensionEnv(**kw)
 
 
 def test_reward_terms_in_info():

@@ -51,6 +51,8 @@ def test_vector_refusals():
     venv.reset(seed=1)
     with pytest.raises(ValueError, match="env 1 is NaN"):
         venv.step(np.array([[1.0], [np.nan]]))
+    with pytest.raises(ValueError, match="2 voltages"):
+        venv.step(np.ones((2, 2)))
 
 
 def test_sb3_trains_on_the_adapter(tmp_path):
