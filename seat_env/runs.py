@@ -134,7 +134,7 @@ def read_run(path: str | os.PathLike) -> MeasuredRun:
 
 def _read_sidecar(path: Path) -> dict[str, Any]:
     try:
-        meta = json.loads(path.read_text())
+        meta = json.loads(path.read_text(encoding="utf-8-sig"))
     except UnicodeDecodeError:
         _fail(f"{path}: not a text file")
     except json.JSONDecodeError as exc:
@@ -177,15 +177,19 @@ def check_meta(meta: Any, where: str) -> None:
         _fail(f"{where}: field 'excitation' must be an object")
 
 
+def _unquote(name: str) -> str:
+    return name[1:-1].strip() if len(name) >= 2 and name[0] == name[-1] == '"' else name
+
+
 def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8-sig")  # a spreadsheet's byte-order mark is not a column name
     except UnicodeDecodeError:
         _fail(f"{path}: not a text file")
     lines = text.splitlines()
     if not lines or not lines[0].strip():
         _fail(f"{path}: line 1: empty file, expected a header of column names")
-    names = [c.strip() for c in lines[0].split(",")]
+    names = [_unquote(c.strip()) for c in lines[0].split(",")]
     if any(not n for n in names):
         _fail(f"{path}: line 1: empty column name in the header")
     dup = sorted({n for n in names if names.count(n) > 1})

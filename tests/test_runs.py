@@ -52,6 +52,18 @@ def test_columns_in_any_order_and_unknown_columns_kept(good_run, tmp_path):
     np.testing.assert_allclose(run.a_seat, read_run(good_run).a_seat)
 
 
+def test_spreadsheet_exports_are_read(good_run, tmp_path):
+    """Windows line ends, a UTF-8 byte-order mark (CSV and JSON) and quoted column names."""
+    stem = copy_run(good_run, tmp_path)
+    lines = (tmp_path / "r1.csv").read_text().splitlines()
+    header = ",".join(f'"{n}"' for n in lines[0].split(","))
+    (tmp_path / "r1.csv").write_bytes(("\ufeff" + "\r\n".join([header] + lines[1:]) + "\r\n").encode())
+    (tmp_path / "r1.json").write_bytes(b"\xef\xbb\xbf" + (tmp_path / "r1.json").read_bytes())
+    run = read_run(stem)
+    np.testing.assert_array_equal(run.a_seat, read_run(good_run).a_seat)
+    assert run.load_kg == 55.0
+
+
 def _mutate_csv(path, fn):
     lines = path.read_text().splitlines()
     path.write_text("\n".join(fn(lines)) + "\n")

@@ -98,7 +98,7 @@ class Row:
 def read_table(path) -> list[Row]:
     p = Path(path)
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError:
         raise InputError(f"{p}: not a text file") from None
     except OSError as exc:
