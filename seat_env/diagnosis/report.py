@@ -64,10 +64,8 @@ def _figures(result: dict, plots: dict, d: Path) -> list[tuple[str, str]]:
             ax.grid(True, which="both", alpha=0.3)
         axes[0, 0].legend(fontsize=8)
         axes[-1, 0].set_xlabel("frequency, Hz")
-        fig.tight_layout()
-        fig.savefig(d / "transmissibility.png", dpi=110)
-        plt.close(fig)
-        figs.append(("transmissibility.png", "Held-out runs: transmissibility, measured vs nominal vs augmented"))
+        _save(plt, fig, d, "transmissibility.png",
+              "Held-out runs: transmissibility, measured vs nominal vs augmented", figs)
 
         fig, axes = plt.subplots(n, 1, figsize=(7, 2.6 * n), squeeze=False)
         for ax, i in zip(axes[:, 0], range(n)):
@@ -83,10 +81,7 @@ def _figures(result: dict, plots: dict, d: Path) -> list[tuple[str, str]]:
             ax.grid(True, which="both", alpha=0.3)
         axes[0, 0].legend(fontsize=8)
         axes[-1, 0].set_xlabel("frequency, Hz")
-        fig.tight_layout()
-        fig.savefig(d / "psd.png", dpi=110)
-        plt.close(fig)
-        figs.append(("psd.png", "Held-out runs: seat-acceleration PSD"))
+        _save(plt, fig, d, "psd.png", "Held-out runs: seat-acceleration PSD", figs)
 
         bands = result["gap"]["bands"]
         x = np.arange(len(bands["centres_hz"]))
@@ -100,10 +95,8 @@ def _figures(result: dict, plots: dict, d: Path) -> list[tuple[str, str]]:
         ax.set_ylabel("mean |dB error|")
         ax.set_title("gap per band, held-out runs", fontsize=10)
         ax.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(d / "gap_bands.png", dpi=110)
-        plt.close(fig)
-        figs.append(("gap_bands.png", "Gap per band on held-out runs: nominal vs best candidate vs noise floor"))
+        _save(plt, fig, d, "gap_bands.png",
+              "Gap per band on held-out runs: nominal vs best candidate vs noise floor", figs)
     elif plots.get("kind") == "table":
         rows = plots["rows"]
         fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
@@ -127,10 +120,8 @@ def _figures(result: dict, plots: dict, d: Path) -> list[tuple[str, str]]:
             ax.set_ylabel("TFE" if crit == "tfe" else "s_tx, mm")
             ax.grid(True, alpha=0.3)
         axes[0].legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(d / "criteria.png", dpi=110)
-        plt.close(fig)
-        figs.append(("criteria.png", "Criteria per row: measured vs nominal vs augmented (held-out predictions)"))
+        _save(plt, fig, d, "criteria.png",
+              "Criteria per row: measured vs nominal vs augmented (held-out predictions)", figs)
 
     cands = result["candidates"]
     v = result["verdict"]
@@ -143,11 +134,16 @@ def _figures(result: dict, plots: dict, d: Path) -> list[tuple[str, str]]:
     ax.axvline(v["noise_floor_db"], color="0.5", ls="-.", label="noise floor")
     ax.set_xlabel("held-out gap, dB")
     ax.legend(fontsize=7, loc="best", framealpha=0.6)
-    fig.tight_layout()
-    fig.savefig(d / "ranking.png", dpi=110)
-    plt.close(fig)
-    figs.append(("ranking.png", "Candidates ranked by held-out gap"))
+    _save(plt, fig, d, "ranking.png", "Candidates ranked by held-out gap", figs)
     return figs
+
+
+def _save(plt, fig, d, name: str, caption: str, figs: list) -> None:
+    """Write ``fig`` as ``d/name`` and list it with its caption for the report."""
+    fig.tight_layout()
+    fig.savefig(d / name, dpi=110)
+    plt.close(fig)
+    figs.append((name, caption))
 
 
 def _nan(vals):
