@@ -1,8 +1,11 @@
 """A trained Stable-Baselines3 policy as an agent (``seat-env evaluate --agent PATH.zip``).
 
 The zip carries a ``seat_env.json`` member beside SB3's own files: the algorithm,
-the observation scale and the action rescaling used in training, the env settings
-and the training record, so that the policy is evaluated exactly as it was trained.
+the network (``model``: policy class, keyword arguments, gSDE), the observation
+scale and history, the action rescaling, the env settings and the training
+record. Loading never unpickles: the network is built from that metadata and only
+the tensors of ``policy.pth`` are read, through torch's ``weights_only`` loader.
+SB3's ``data`` member (pickled objects) is never opened.
 """
 
 from __future__ import annotations
@@ -17,8 +20,12 @@ import numpy as np
 from seat_env.errors import InputError
 
 from .base import Agent
+from seat_env.history import ObsHistory
 
 META_NAME = "seat_env.json"
+ALGOS = ("ppo", "sac", "td3")
+#: Policy classes a policy file may name (SB3's registered aliases).
+POLICIES = ("MlpPolicy",)
 
 
 def write_metadata(zip_path: str | Path, meta: dict[str, Any]) -> None:
@@ -34,9 +41,83 @@ def read_metadata(zip_path: str | Path) -> dict[str, Any]:
             if META_NAME not in zf.namelist():
                 raise InputError(f"{zip_path}: not a seat-env policy (no {META_NAME} inside; "
                                  "train it with seat-env train)")
-            return json.loads(zf.read(META_NAME))
+            meta = json.loads(zf.read(META_NAME))
     except zipfile.BadZipFile:
         raise InputError(f"{zip_path}: not a zip file") from None
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise InputError(f"{zip_path}: {META_NAME} is not valid JSON") from None
+    if not isinstance(meta, dict):
+        raise InputError(f"{zip_path}: {META_NAME} must be a JSON object")
+    return meta
+
+
+def model_spec(meta: dict[str, Any], path: str | Path) -> dict[str, Any]:
+    """The network description in ``meta`` (checked), or a one-line refusal."""
+    algo = meta.get("algo")
+    if algo not in ALGOS:
+        raise InputError(f"{path}: unknown algorithm {algo!r} in {META_NAME}")
+    spec = meta.get("model")
+    if not isinstance(spec, dict) or spec.get("policy") not in POLICIES \
+            or not isinstance(spec.get("policy_kwargs", {}), dict):
+        raise InputError(f"{path}: {META_NAME} does not describe the network ('model': policy class, "
+                         "policy_kwargs, use_sde); the file cannot be loaded without unpickling it")
+    for key in ("u_min", "u_max"):
+        if not isinstance(meta.get(key), (int, float)):
+            raise InputError(f"{path}: {META_NAME} lacks the action range ({key})")
+    return spec
+
+
+def model_description(model, policy: str = "MlpPolicy") -> dict[str, Any]:
+    """The ``model`` entry of ``seat_env.json`` for a trained SB3 model."""
+    kwargs = {k: v for k, v in dict(model.policy_kwargs).items() if k != "use_sde"}
+    return {"policy": policy, "policy_kwargs": json.loads(json.dumps(kwargs)),
+            "use_sde": bool(getattr(model, "use_sde", False))}
+
+
+def obs_dim(meta: dict[str, Any]) -> int:
+    """Length of the policy's input: six sensors times the frame stack."""
+    from seat_env.sensors import NO
+
+    return NO * int(meta.get("frame_stack", 1))
+
+
+def build_model(meta: dict[str, Any], path: str | Path):
+    """An SB3 model of the algorithm and network ``meta`` names, weights from
+    ``path``'s ``policy.pth`` only (torch ``weights_only``)."""
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO, SAC, TD3
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    spec = model_spec(meta, path)
+    torch.set_num_threads(1)
+    lo, hi = (-1.0, 1.0) if meta.get("rescale_actions", True) else (meta["u_min"], meta["u_max"])
+
+    class SpacesOnly(gym.Env):
+        observation_space = gym.spaces.Box(-np.inf, np.inf, (obs_dim(meta),), np.float32)
+        action_space = gym.spaces.Box(np.float32(lo), np.float32(hi), (1,), np.float32)
+
+    cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[meta["algo"]]
+    kwargs: dict[str, Any] = {} if meta["algo"] == "td3" else {"use_sde": bool(spec.get("use_sde", False))}
+    try:
+        model = cls(spec["policy"], SpacesOnly(), policy_kwargs=dict(spec.get("policy_kwargs") or {}),
+                    device="cpu", verbose=0, **kwargs)
+    except (TypeError, ValueError, KeyError) as exc:
+        raise InputError(f"{path}: {META_NAME} 'model' cannot be built ({exc})") from None
+    try:
+        _, params, _ = load_from_zip_file(str(path), device="cpu", load_data=False)
+    except Exception as exc:  # weights_only refuses anything but tensors and plain containers
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"{path}: the weights are not plain tensors, refused ({msg[:160]})") from None
+    if "policy" not in params:
+        raise InputError(f"{path}: no policy.pth inside")
+    try:
+        model.policy.load_state_dict(params["policy"], strict=True)
+    except (RuntimeError, TypeError, AttributeError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"{path}: policy.pth does not fit the network in {META_NAME} ({first[:160]})") from None
+    model.policy.set_training_mode(False)
+    return model
 
 
 class PolicyAgent(Agent):
@@ -49,31 +130,35 @@ class PolicyAgent(Agent):
         self.obs_scale = np.asarray(meta["obs_scale"], dtype=np.float32) if meta.get("obs_scale") else None
         self.rescale = bool(meta.get("rescale_actions", True))
         self.u_min, self.u_max = float(meta["u_min"]), float(meta["u_max"])
+        self.history = ObsHistory(int(meta.get("frame_stack", 1)))
 
     @classmethod
     def load(cls, path: str | Path) -> "PolicyAgent":
         meta = read_metadata(path)
-        import torch
-        from stable_baselines3 import PPO, SAC, TD3
-
-        torch.set_num_threads(1)
-        algos = {"ppo": PPO, "sac": SAC, "td3": TD3}
-        algo = meta.get("algo")
-        if algo not in algos:
-            raise InputError(f"{path}: unknown algorithm {algo!r} in {META_NAME}")
-        model = algos[algo].load(str(path), device="cpu")
-        return cls(model, meta, str(path))
+        return cls(build_model(meta, path), meta, str(path))
 
     def volts(self, a: np.ndarray) -> np.ndarray:
         if self.rescale:
             a = self.u_min + (np.clip(a, -1.0, 1.0) + 1.0) * 0.5 * (self.u_max - self.u_min)
         return np.asarray(a, dtype=np.float32)
 
-    def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
+    def policy_input(self, obs) -> np.ndarray:
+        """What the network sees for a raw observation: scaled (and stacked with
+        the last ones when trained with a frame stack)."""
         o = np.asarray(obs, dtype=np.float32)
         if self.obs_scale is not None:
             o = o / self.obs_scale
-        a, _ = self.model.predict(o, deterministic=deterministic)
+        return self.history.push(o)
+
+    def reset(self) -> None:
+        self.history.clear()
+
+    def wrap_env(self, env):
+        """Clears the observation history at every reset of ``env``."""
+        return _ResetHistory(env, self) if self.history.n > 1 else env
+
+    def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
+        a, _ = self.model.predict(self.policy_input(obs), deterministic=deterministic)
         return self.volts(a), None
 
     def act(self, obs):
@@ -81,4 +166,19 @@ class PolicyAgent(Agent):
 
     def describe(self):
         return {"agent": "policy", "path": self.path, "algo": self.meta.get("algo"),
-                "timesteps": self.meta.get("timesteps"), "seed": self.meta.get("seed")}
+                "timesteps": self.meta.get("timesteps"), "seed": self.meta.get("seed"),
+                "frame_stack": int(self.meta.get("frame_stack", 1))}
+
+
+class _ResetHistory:
+    """The env seen through a stateful agent: ``reset`` also clears its history."""
+
+    def __init__(self, env, agent):
+        self._env, self._agent = env, agent
+
+    def reset(self, **kwargs):
+        self._agent.reset()
+        return self._env.reset(**kwargs)
+
+    def step(self, action):
+        return self._env.step(action)

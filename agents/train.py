@@ -56,7 +56,8 @@ def policy_metadata(cfg: dict, vec, timesteps: int, seed: int) -> dict[str, Any]
     p = vec.venv.params
     return {"algo": cfg["algo"], "rescale_actions": bool(cfg.get("rescale_actions", True)),
             "obs_scale": cfg.get("obs_scale"), "u_min": p.u_min, "u_max": p.u_max,
-            "env": cfg.get("env", {}), "timesteps": int(timesteps), "seed": int(seed)}
+            "frame_stack": int(cfg.get("frame_stack", 1)), "env": cfg.get("env", {}),
+            "timesteps": int(timesteps), "seed": int(seed)}
 
 
 def evaluate_policy_batch(model, cfg: dict, loads, rms_values, duration_s: float, seed: int) -> list[dict]:
@@ -218,12 +219,13 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
 
 
 def save_policy(model, path: Path, cfg: dict, vec, timesteps: int, seed: int, extra: dict | None = None) -> None:
-    from agents.policy import write_metadata
+    from agents.policy import model_description, write_metadata
 
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.zip")
     model.save(str(tmp))
     meta = policy_metadata(cfg, vec, timesteps, seed)
+    meta["model"] = model_description(model, cfg.get("policy", "MlpPolicy"))
     meta.update(extra or {})
     write_metadata(tmp, meta)
     tmp.replace(path)
