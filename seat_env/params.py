@@ -60,7 +60,7 @@ class PlantParams:
     :mod:`seat_env.plant.effects`): ``body_mass_ratio``, ``body_f_hz``,
     ``body_zeta``, ``body2_mass_ratio``, ``body2_f_hz``, ``body2_zeta``
     (human_body); ``delay_s`` (control_delay); ``f_stiction``, ``v_stribeck``
-    (stiction); ``free_play_m`` (free_play); ``k_mount``, ``c_mount``
+    (stiction); ``free_play_m``, ``free_play_hold`` (free_play); ``k_mount``, ``c_mount``
     (mount_compliance).
     """
 
@@ -98,6 +98,7 @@ class PlantParams:
     f_stiction: float = 0.0
     v_stribeck: float = 0.015
     free_play_m: float = 0.0
+    free_play_hold: float = 0.0
     k_mount: float = math.inf
     c_mount: float = 0.0
 
@@ -105,7 +106,8 @@ class PlantParams:
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise InputError(f"plant parameter {f.name!r}: expected a number, got {value!r}")
+                shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
+                raise InputError(f"plant parameter {f.name!r}: expected a number, got {shown}")
             if math.isnan(value) or (math.isinf(value) and f.name != "k_mount"):
                 raise InputError(f"plant parameter {f.name!r}: must be finite, got {value!r}")
             object.__setattr__(self, f.name, float(value))
@@ -116,7 +118,7 @@ class PlantParams:
                 raise InputError(f"plant parameter {name!r}: must be > 0, got {getattr(self, name)!r}")
         non_negative = ("k_spring", "x_stop", "k_stop", "c_stop", "f_coulomb", "c_friction",
                         "body_mass_ratio", "body_zeta", "body2_mass_ratio", "body2_zeta",
-                        "delay_s", "f_stiction", "free_play_m", "c_mount", "a0")
+                        "delay_s", "f_stiction", "free_play_m", "free_play_hold", "c_mount", "a0")
         for name in non_negative:
             if getattr(self, name) < 0.0:
                 raise InputError(f"plant parameter {name!r}: must be >= 0, got {getattr(self, name)!r}")
@@ -124,6 +126,8 @@ class PlantParams:
             raise InputError(f"plant parameters: u_max ({self.u_max}) is below u_min ({self.u_min})")
         if self.body_mass_ratio + self.body2_mass_ratio >= 1.0:
             raise InputError("plant parameters: body_mass_ratio + body2_mass_ratio must be < 1")
+        if self.free_play_hold > 1.0:
+            raise InputError(f"plant parameter 'free_play_hold': at most 1, got {self.free_play_hold!r}")
         if self.delay_s > MAX_DELAY_S:
             raise InputError(f"plant parameter 'delay_s': at most {MAX_DELAY_S} s, got {self.delay_s}")
 
@@ -157,24 +161,59 @@ def preset_path(name: str) -> Path:
     return config_path("plant", str(name))
 
 
-def params_from_mapping(data: Mapping[str, Any], source: str = "<mapping>") -> PlantParams:
+def params_from_mapping(data: Mapping[str, Any], source: str = "<mapping>", complete: bool = True,
+                        allow_out_of_range: bool = False) -> PlantParams:
+    """Plant parameters from a flat mapping of spec keys (a plant file's content).
+
+    With ``complete`` every nominal key (:data:`NOMINAL_KEYS`) must be there: a plant
+    file is never filled with defaults. Effect fields are optional; an effect's
+    value must lie within the catalogue's documented range
+    (:data:`seat_env.plant.effects.EFFECTS`) unless ``allow_out_of_range``."""
     if not isinstance(data, Mapping):
-        raise InputError(f"{source}: expected a flat mapping of plant parameters")
-    unknown = sorted(set(data) - FIELD_NAMES)
+        raise InputError(f"{source}: expected a flat mapping of plant parameters, got {type(data).__name__}")
+    unknown = sorted(set(map(str, data)) - FIELD_NAMES)
     if unknown:
-        raise InputError(f"{source}: unknown plant parameter(s): {', '.join(map(str, unknown))}")
+        raise InputError(f"{source}: unknown plant parameter(s): {', '.join(unknown)}")
+    if complete:
+        missing = [k for k in NOMINAL_KEYS if k not in data]
+        if missing:
+            raise InputError(f"{source}: missing plant parameter(s) {', '.join(missing)} (a plant file holds "
+                             f"all {len(NOMINAL_KEYS)} spec keys, as configs/plant/paper.yaml does)")
     try:
-        return PlantParams(**dict(data))
+        params = PlantParams(**{str(k): v for k, v in data.items()})
     except InputError as exc:
         raise InputError(f"{source}: {exc}") from None
+    check_effect_ranges(params, source, allow_out_of_range)
+    return params
 
 
-def load_params(name_or_path: str | Path = "paper") -> PlantParams:
-    """Load a preset by name (``paper``, ``passive``) or a YAML file of spec keys."""
+def check_effect_ranges(params: PlantParams, source: str = "plant", allow_out_of_range: bool = False) -> None:
+    """Refuse an effect value (one that differs from the off default) outside the
+    catalogue's documented range, unless ``allow_out_of_range``."""
+    if allow_out_of_range:
+        return
+    from .plant.effects import EFFECTS
+
+    off = PlantParams()
+    for effect in EFFECTS.values():
+        for p in effect.params:
+            value = getattr(params, p.key)
+            if value != getattr(off, p.key) and not p.low <= value <= p.high:
+                raise InputError(f"{source}: effect {effect.name!r}: {p.key} = {value:.6g} {p.unit} is outside "
+                                 f"its documented range {p.low:g}-{p.high:g} {p.unit} "
+                                 "(allow_out_of_range / --allow-out-of-range accepts it)")
+
+
+def load_params(name_or_path: str | Path = "paper", allow_out_of_range: bool = False) -> PlantParams:
+    """Load a preset by name (``paper``, ``passive``) or a YAML file holding every spec key."""
     from .config import read_yaml
 
     path = preset_path(str(name_or_path))
-    return params_from_mapping(read_yaml(path) or {}, str(path))
+    data = read_yaml(path)
+    if data is None:
+        raise InputError(f"{path}: empty plant file (a plant file holds all {len(NOMINAL_KEYS)} spec keys, "
+                         "as configs/plant/paper.yaml does)")
+    return params_from_mapping(data, str(path), allow_out_of_range=allow_out_of_range)
 
 
 def save_params(params: PlantParams, path: str | Path, header: str = "") -> None:
@@ -184,7 +223,9 @@ def save_params(params: PlantParams, path: str | Path, header: str = "") -> None
     for key, value in params.to_dict().items():
         if key in NOMINAL_KEYS or value != getattr(default, key):
             lines.append(f"{key}: {_yaml_float(value)}")
-    Path(path).write_text("\n".join(lines) + "\n")
+    from .atomic import write_text
+
+    write_text(path, "\n".join(lines) + "\n")
 
 
 def _yaml_float(value: float) -> str:

@@ -86,8 +86,10 @@ UPPER_EFFECTS = ("control_delay", "stiction", "free_play", "mount_compliance")
 
 
 def draw(effect: str, rng: np.random.Generator) -> dict[str, float]:
+    """The template's parameters (the catalogue's ``fit_keys``), within their documented range."""
     out = {}
-    for prm in EFFECTS[effect].params:
+    eff = EFFECTS[effect]
+    for prm in (eff.param(k) for k in eff.fit_keys):
         lo, hi = prm.low, prm.high
         if lo > 0 and hi / lo >= 10:
             out[prm.key] = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))

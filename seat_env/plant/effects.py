@@ -9,7 +9,8 @@ effect             physics (kernel)
 human_body         a share ``body_mass_ratio`` of the load is a body mass on a spring and
                    damper (natural frequency ``body_f_hz``, damping ratio ``body_zeta``)
                    attached to the seat, the rest moves rigidly with it (a one-mass
-                   fore-aft apparent-mass model; ``body2_*`` adds a second mode)
+                   fore-aft apparent-mass model; ``body2_*`` adds a second mode,
+                   off at its typical ``body2_mass_ratio`` = 0)
 control_delay      transport delay ``delay_s`` between the commanded voltage and the
                    damper driver's input (sensing, computing, bus), on top of eq. (5)
 stiction           Stribeck breakaway in the guides: the sliding friction rises by
@@ -25,7 +26,7 @@ mount_compliance   the damper acts through rubber bushings: a spring ``k_mount``
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from ..errors import InputError
@@ -50,6 +51,9 @@ class Effect:
     params: tuple[EffectParam, ...]
     #: the keys the diagnosis fits (the rest keep their typical value)
     fit_keys: tuple[str, ...]
+    #: further forms of the effect the diagnosis may fit: form name -> its fit keys
+    #: (the default form, ``fit_keys``, is called ``template``)
+    forms: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
 
     def keys(self) -> tuple[str, ...]:
         return tuple(p.key for p in self.params)
@@ -76,8 +80,14 @@ EFFECTS: dict[str, Effect] = {
         "(Fairley & Griffin 1990; Mansfield & Lundstroem 1999; ISO 5982:2019)",
         (EffectParam("body_mass_ratio", "-", 0.2, 0.85, 0.5, "share of the load in the body mass"),
          EffectParam("body_f_hz", "Hz", 1.0, 6.0, 2.5, "body mode's natural frequency on a rigid seat"),
-         EffectParam("body_zeta", "-", 0.1, 0.7, 0.35, "body mode's damping ratio")),
+         EffectParam("body_zeta", "-", 0.1, 0.7, 0.35, "body mode's damping ratio"),
+         EffectParam("body2_mass_ratio", "-", 0.0, 0.5, 0.0, "share of the load in a second body mass "
+                                                            "(0: one mode)"),
+         EffectParam("body2_f_hz", "Hz", 2.0, 12.0, 8.0, "second mode's natural frequency"),
+         EffectParam("body2_zeta", "-", 0.1, 0.7, 0.3, "second mode's damping ratio")),
         ("body_mass_ratio", "body_f_hz", "body_zeta"),
+        {"two_mode": ("body_mass_ratio", "body_f_hz", "body_zeta", "body2_mass_ratio", "body2_f_hz",
+                      "body2_zeta")},
     ),
     "control_delay": Effect(
         "control_delay",
@@ -101,8 +111,12 @@ EFFECTS: dict[str, Effect] = {
         "free_play",
         "clearance (backlash) in the damper's mounting",
         "worn or loose eye bushings and pins of damper mounts: 0.2-5 mm total clearance",
-        (EffectParam("free_play_m", "m", 0.0002, 0.006, 0.002, "total clearance"),),
+        (EffectParam("free_play_m", "m", 0.0002, 0.006, 0.002, "total clearance"),
+         EffectParam("free_play_hold", "-", 0.0, 1.0, 0.0, "inside the clearance the piston relaxes "
+                                                          "under its own force (0) or its seal holds it "
+                                                          "where the last contact left it (1)")),
         ("free_play_m",),
+        {"piston": ("free_play_m", "free_play_hold")},
     ),
     "mount_compliance": Effect(
         "mount_compliance",

@@ -55,8 +55,8 @@ _INLINE = dict(cache=True, fastmath=_FM, inline="always")
  P_A1, P_A0, P_B2, P_B1, P_B0, P_INV_T_MR, P_K_MR,
  P_INV_MB1, P_KB1, P_CB1, P_INV_MB2, P_KB2, P_CB2,
  P_DELAY, P_F_ST, P_INV_V_ST, P_GAP, P_K_MOUNT, P_C_MOUNT, P_SERIES,
- P_G_SKY, P_M_SEAT) = range(37)
-NP = 37
+ P_G_SKY, P_M_SEAT, P_FP_HOLD) = range(38)
+NP = 38
 
 # ---- state vector layout ----
 S_X, S_V, S_Z, S_I, S_XD, S_XB1, S_VB1, S_XB2, S_VB2, S_VS, S_K = range(11)
@@ -98,6 +98,7 @@ def pack(params, load_kg: float) -> np.ndarray:
     P[P_DELAY] = p.delay_s
     P[P_F_ST], P[P_INV_V_ST] = p.f_stiction, 1.0 / p.v_stribeck
     P[P_GAP] = 0.5 * p.free_play_m
+    P[P_FP_HOLD] = p.free_play_hold
     series = p.free_play_m > 0.0 or math.isfinite(p.k_mount)
     P[P_SERIES] = 1.0 if series else 0.0
     P[P_K_MOUNT] = p.k_mount if math.isfinite(p.k_mount) else K_CONTACT
@@ -171,7 +172,9 @@ def deriv(y, ab, u, P):
             vp = (km * ee + cm * v - rest) / (d + cm)
             f_mr = km * ee + cm * (v - vp)
         else:
-            vp = -rest / d
+            # inside the clearance the piston relaxes under its own force, or is
+            # held by its seal (free_play_hold = 1: a pure backlash)
+            vp = -rest / d * (1.0 - P[P_FP_HOLD])
             f_mr = 0.0
         dxd = vp
         dz = P[P_DELTA] * vp - P[P_BETA] * vp * abs(z) - P[P_GAMMA] * z * abs(vp)
