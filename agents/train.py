@@ -49,7 +49,8 @@ def make_vec_env(cfg: dict, n_envs: int, seed: int):
     from seat_env.sb3 import make_sb3_vec_env
 
     return make_sb3_vec_env(n_envs, seed=seed, rescale_actions=bool(cfg.get("rescale_actions", True)),
-                            obs_scale=cfg.get("obs_scale"), **dict(cfg.get("env", {})))
+                            obs_scale=cfg.get("obs_scale"), frame_stack=int(cfg.get("frame_stack", 1)),
+                            **dict(cfg.get("env", {})))
 
 
 def policy_metadata(cfg: dict, vec, timesteps: int, seed: int) -> dict[str, Any]:
@@ -68,6 +69,7 @@ def evaluate_policy_batch(model, cfg: dict, loads, rms_values, duration_s: float
     monitoring figure; the benchmark uses the recorded single-env path
     (:mod:`agents.evaluate`)."""
     from seat_env import metrics
+    from seat_env.history import ObsHistory
     from seat_env.sb3 import SB3VecEnv
     from seat_env.simulate import ST_N, ST_SUM_AW2, W_OBS, W_ST
     from seat_env.vector import SeatSuspensionVectorEnv
@@ -77,6 +79,7 @@ def evaluate_policy_batch(model, cfg: dict, loads, rms_values, duration_s: float
     conds = [(float(m), float(r)) for m in loads for r in rms_values]
     env_kw = dict(cfg.get("env", {}))
     env_kw.update(episode_s=duration_s)
+    env_kw.pop("randomize", None)  # monitoring on the nominal plant
     venv = SeatSuspensionVectorEnv(len(conds), autoreset_mode="same_step", **env_kw)
     adapter = SB3VecEnv(venv, rescale_actions=bool(cfg.get("rescale_actions", True)),
                         obs_scale=cfg.get("obs_scale"))
@@ -92,10 +95,11 @@ def evaluate_policy_batch(model, cfg: dict, loads, rms_values, duration_s: float
     skip = int(round(metrics.SKIP_S * venv.template.control_hz))
     sum_aw2 = np.zeros(len(conds))
     n_aw = np.zeros(len(conds))
+    frames = ObsHistory(int(cfg.get("frame_stack", 1)))
     contacts = np.zeros(len(conds))
     s_tx = np.zeros(len(conds))
     for k in range(venv._steps_per_episode):
-        act, _ = model.predict(adapter._obs(obs), deterministic=True)
+        act, _ = model.predict(frames.push(adapter._obs(obs)), deterministic=True)
         obs, _, _, trunc, info = venv.step(adapter.volts(act))
         st = venv._W[:, W_ST:W_OBS]
         if k >= skip:

@@ -22,6 +22,7 @@ from .filters import highpass_pole
 from .params import PlantParams, load_params
 from .plant import kernel as K
 from .plant.effects import apply_effects
+from .randomize import Randomization
 from .registration import CONTROL_HZ, EPISODE_S
 from .rewards import WdReward
 from .sensors import F_HP_DEFAULT, NO, OBS_LIMITS, OBS_NAMES, O_A_SEAT, O_U_PREV, O_X_REL
@@ -37,6 +38,7 @@ class Episode(NamedTuple):
     rms_ms2: float
     excitation_seed: int
     a_base: np.ndarray | None
+    draws: dict[str, float] | None = None
 
 _RESET_OPTIONS = ("load_kg", "rms_ms2", "a_base", "excitation_seed")
 
@@ -100,6 +102,9 @@ class SeatSuspensionEnv(gym.Env):
                                              Wd-weighted base acceleration (-TFE^2 per step)
     reward_fn         ``None``               a callable ``(stats, wd_scale) -> (r, r_wd, r_stop)``
                                              replacing :class:`WdReward`
+    randomize         ``None``               plant parameters drawn per episode,
+                                             ``{key: distribution}`` (:mod:`seat_env.randomize`);
+                                             the draws are in ``info["randomized"]`` at reset
     render_mode       ``None``               ``"rgb_array"`` draws the last seconds
     ================  =====================  =================================================
 
@@ -117,9 +122,11 @@ class SeatSuspensionEnv(gym.Env):
                  internal_hz: float = INTERNAL_HZ, stop_penalty: float = 0.5,
                  stroke_penalty: float = 0.0, x_soft: float | None = None,
                  normalize_wd: bool = False, f_hp: float = F_HP_DEFAULT, reward_fn: Callable | None = None,
-                 record: bool = False, render_mode: str | None = None):
+                 randomize: Mapping | None = None, record: bool = False, render_mode: str | None = None):
         params = plant if isinstance(plant, PlantParams) else load_params(plant)
         self.params: PlantParams = apply_effects(params, effects)
+        self.randomization = Randomization(randomize, params, effects)
+        self.episode_params = self.params
         self.load_range = _as_range(load_kg, "load_kg")
         self.rms_range = _as_range(rms_ms2, "rms_ms2")
         if self.rms_range[0] <= 0:
@@ -164,7 +171,8 @@ class SeatSuspensionEnv(gym.Env):
         self._obs_hi = hi.astype(np.float64)
 
         P = K.pack(p, self.load_range[0])
-        state_len = K.new_state(P, self.Ts).shape[-1]
+        longest = K.pack(p.replace(delay_s=self.randomization.max_delay_s(p)), self.load_range[0])
+        state_len = K.new_state(longest, self.Ts).shape[-1]
         self._W = np.zeros(workspace_size(state_len))
         self._views = workspace_views(self._W, state_len)
         self._W[W_SPC], self._W[W_TS], self._W[W_NSUB] = self.samples_per_step, self.Ts, self.n_sub
@@ -207,7 +215,12 @@ class SeatSuspensionEnv(gym.Env):
             if a_base.ndim != 1 or a_base.size < self.samples_per_step + 1 or not np.all(np.isfinite(a_base)):
                 raise InputError("reset: a_base must be a finite 1-D signal longer than one control step")
             rms = float(np.sqrt(np.mean(a_base ** 2)))
-        return Episode(load, rms, exc_seed, a_base)
+        draws = self.randomization.draw(rng) if self.randomization else None
+        return Episode(load, rms, exc_seed, a_base, draws)
+
+    def plant_for(self, ep: "Episode") -> PlantParams:
+        """The plant of episode ``ep``: the env's, with the episode's draws applied."""
+        return self.randomization.plant(ep.draws) if ep.draws else self.params
 
     def wd_scale_for(self, a_base: np.ndarray) -> float:
         """Multiplier of the reward's Wd term for an episode with this excitation."""
@@ -222,8 +235,9 @@ class SeatSuspensionEnv(gym.Env):
         self._a_base = ep.a_base if ep.a_base is not None else white_noise(
             self.rms_ms2, self.n_samples / self.sample_hz, self.sample_hz, seed=exc_seed,
             band_hz=self.band_hz).a_base
+        self.episode_params = self.plant_for(ep)
         try:
-            self._views["P"][:] = K.pack(self.params, self.load_kg)
+            self._views["P"][:] = K.pack(self.episode_params, self.load_kg)
         except ValueError as exc:
             raise InputError(f"reset: {exc}") from None
         self._rec = np.zeros((self._a_base.size, NREC)) if self.record else np.zeros((0, NREC))
@@ -233,6 +247,8 @@ class SeatSuspensionEnv(gym.Env):
         self._x_max = self._x_min = 0.0
         self._history = [self._out.copy()] if self.render_mode else []
         info = {"load_kg": self.load_kg, "rms_ms2": self.rms_ms2, "excitation_seed": exc_seed}
+        if ep.draws:
+            info["randomized"] = dict(ep.draws)
         return self._out.copy(), info
 
     def step(self, action):

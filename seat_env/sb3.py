@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from .history import ObsHistory
 from .vector import SeatSuspensionVectorEnv
 
 
@@ -16,10 +17,12 @@ class SB3VecEnv(VecEnv):
     ``rescale_actions``: the policy acts in [-1, 1], mapped linearly onto
     [u_min, u_max] volts (SB3's recommendation); the env itself stays in volts.
     ``obs_scale``: observations are divided by it (a fixed, stateless normalisation).
+    ``frame_stack``: the policy sees the last that many (scaled) observations,
+    oldest first (:class:`seat_env.history.ObsHistory`).
     """
 
     def __init__(self, venv: SeatSuspensionVectorEnv, rescale_actions: bool = True,
-                 obs_scale: np.ndarray | None = None):
+                 obs_scale: np.ndarray | None = None, frame_stack: int = 1):
         from gymnasium.vector import AutoresetMode
 
         if venv.metadata["autoreset_mode"] is not AutoresetMode.SAME_STEP:
@@ -31,6 +34,10 @@ class SB3VecEnv(VecEnv):
         self.obs_scale = None if obs_scale is None else np.asarray(obs_scale, dtype=np.float32)
         if self.obs_scale is not None:
             obs_space = gym.spaces.Box(obs_space.low / self.obs_scale, obs_space.high / self.obs_scale,
+                                       dtype=np.float32)
+        self.frames = ObsHistory(frame_stack)
+        if self.frames.n > 1:
+            obs_space = gym.spaces.Box(np.tile(obs_space.low, self.frames.n), np.tile(obs_space.high, self.frames.n),
                                        dtype=np.float32)
         act_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32) if rescale_actions else venv.single_action_space
         super().__init__(venv.num_envs, obs_space, act_space)
@@ -49,7 +56,8 @@ class SB3VecEnv(VecEnv):
     def reset(self):
         obs, _ = self.venv.reset(seed=self._seed)
         self._seed = None
-        return self._obs(obs)
+        self.frames.clear()
+        return self.frames.push(self._obs(obs))
 
     def step_async(self, actions):
         self._actions = self.volts(actions)
@@ -59,10 +67,20 @@ class SB3VecEnv(VecEnv):
         dones = term | trunc
         infos = [{"reward_wd": float(info["reward_wd"][i]), "reward_stop": float(info["reward_stop"][i]),
                   "stop_contact": bool(info["stop_contact"][i])} for i in range(self.num_envs)]
-        for i in np.flatnonzero(dones):
-            infos[i]["terminal_observation"] = self._obs(info["final_obs"][i])
-            infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
-        return self._obs(obs), rew.astype(np.float32), dones, infos
+        done_rows = np.flatnonzero(dones)
+        obs = self._obs(obs)
+        if done_rows.size:
+            last = obs.copy()
+            last[done_rows] = self._obs(info["final_obs"][done_rows])
+            stacked = self.frames.push(last)
+            for i in done_rows:
+                infos[i]["terminal_observation"] = stacked[i]
+                infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+            self.frames.restart(done_rows, obs)
+            stacked = self.frames.stacked() if self.frames.n > 1 else obs
+        else:
+            stacked = self.frames.push(obs)
+        return stacked, rew.astype(np.float32), dones, infos
 
     def seed(self, seed=None):
         self._seed = seed
@@ -90,8 +108,8 @@ class SB3VecEnv(VecEnv):
 
 
 def make_sb3_vec_env(num_envs: int, seed: int | None = None, rescale_actions: bool = True,
-                     obs_scale=None, **env_kwargs) -> SB3VecEnv:
+                     obs_scale=None, frame_stack: int = 1, **env_kwargs) -> SB3VecEnv:
     venv = SeatSuspensionVectorEnv(num_envs, autoreset_mode="same_step", **env_kwargs)
-    vec = SB3VecEnv(venv, rescale_actions=rescale_actions, obs_scale=obs_scale)
+    vec = SB3VecEnv(venv, rescale_actions=rescale_actions, obs_scale=obs_scale, frame_stack=frame_stack)
     vec.seed(seed)
     return vec

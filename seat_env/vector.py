@@ -81,6 +81,8 @@ class SeatSuspensionVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator] = [seeding.np_random(None)[0] for _ in range(n)]
         self.load_kg = np.zeros(n)
         self.rms_ms2 = np.zeros(n)
+        #: the current episode's randomised plant values per sub-env (seat_env.randomize)
+        self.draws = {k: np.full(n, np.nan) for k in t.randomization.keys()}
         self._wd_scale = np.ones(n)
         self._steps_per_episode = (t.n_samples - 1) // t.samples_per_step
         every = np.ones(n, dtype=bool)
@@ -107,7 +109,9 @@ class SeatSuspensionVectorEnv(VectorEnv):
                 if ep.a_base.size != t.n_samples:
                     raise InputError(f"reset: a_base must have {t.n_samples} samples in the vector env")
                 self._a_base[i] = ep.a_base
-            self._W[i, W_P:W_SOS] = K.pack(self.params, ep.load_kg)
+            self._W[i, W_P:W_SOS] = K.pack(t.plant_for(ep), ep.load_kg)
+            for k, v in (ep.draws or {}).items():
+                self.draws[k][i] = v
             env_reset(self._W[i], self._a_base[i], self._out[i], _NO_REC)
             self.load_kg[i], self.rms_ms2[i] = ep.load_kg, ep.rms_ms2
             self._wd_scale[i] = t.wd_scale_for(self._a_base[i])
@@ -128,6 +132,8 @@ class SeatSuspensionVectorEnv(VectorEnv):
                 self._rngs[i], _ = seeding.np_random(int(seeds[i]))
         self._reset_rows(rows, options)
         info = {"load_kg": self.load_kg.copy(), "rms_ms2": self.rms_ms2.copy()}
+        if self.draws:
+            info["randomized"] = {k: v.copy() for k, v in self.draws.items()}
         return self._out.copy(), info
 
     # ------------------------------------------------------------------ steps

@@ -10,13 +10,24 @@ from seat_env.errors import InputError
 from seat_env.vector import SeatSuspensionVectorEnv
 
 
-@pytest.mark.parametrize("n", [3, 40])  # serial and threaded kernels
-def test_vector_env_equals_single_envs_step_for_step(n):
-    venv = gym.make_vec("SeatSuspension-v0", num_envs=n, episode_s=2.5)
+RANDOMIZE = {"control_delay.delay_s": [0.0, 0.08], "human_body.body_mass_ratio": [0.0, 0.7], "x_stop": [0.9, 1.4],
+             "mount_compliance": {"k_mount": {"dist": "loguniform", "low": 2e4, "high": 3e5}},
+             "f_coulomb": {"dist": "normal", "mean": 1.0, "std": 0.2, "low": 0.5, "high": 1.5}}
+
+
+@pytest.mark.parametrize("n,randomize", [(3, None), (40, None), (3, RANDOMIZE), (40, RANDOMIZE)])
+def test_vector_env_equals_single_envs_step_for_step(n, randomize):
+    """Serial and threaded kernels, nominal and randomised plants (each sub-env its own draws)."""
+    venv = gym.make_vec("SeatSuspension-v0", num_envs=n, episode_s=2.5, randomize=randomize)
     assert isinstance(venv, SeatSuspensionVectorEnv)
-    singles = [SeatSuspensionEnv(episode_s=2.5) for _ in range(n)]
-    obs, _ = venv.reset(seed=10)
-    assert np.array_equal(obs, np.stack([e.reset(seed=10 + i)[0] for i, e in enumerate(singles)]))
+    singles = [SeatSuspensionEnv(episode_s=2.5, randomize=randomize) for _ in range(n)]
+    obs, vinfo = venv.reset(seed=10)
+    resets = [e.reset(seed=10 + i) for i, e in enumerate(singles)]
+    assert np.array_equal(obs, np.stack([r[0] for r in resets]))
+    if randomize:
+        for key, values in vinfo["randomized"].items():
+            assert np.array_equal(values, [r[1]["randomized"][key] for r in resets])
+        assert len(set(vinfo["randomized"]["control_delay.delay_s"])) == n
     rng = np.random.default_rng(0)
     pending = [False] * n
     ends = 0

@@ -14,3 +14,5 @@ f_hp: 0.05                  # Hz, corner of the absolute-velocity estimator
 stroke_penalty: 0.0         # (m/s^2)^2 per mm^2 beyond +-x_soft (off)
 x_soft: null                # m; null = x_stop
 normalize_wd: false         # true: Wd term divided by the episode's weighted base mean square (-TFE^2)
+randomize: null             # plant drawn per episode (seat_env/randomize.py), e.g.
+                            # {control_delay.delay_s: [0.0, 0.08], x_stop: [0.9, 1.4]}
