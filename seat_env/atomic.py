@@ -1,19 +1,54 @@
-"""Writing output files whole or not at all (a temporary file renamed into place)."""
+"""Writing output files whole or not at all.
+
+A regular file (new, or the target a symlink points at) is written to a
+temporary file beside it and renamed into place, with the mode the umask gives
+a new file (an existing file keeps its own mode). A character device or a FIFO
+(``/dev/stdout``, ``/dev/null``, a named pipe) is written directly: renaming
+over it would replace the device with a regular file.
+"""
 
 from __future__ import annotations
 
 import json
 import os
+import stat
 import tempfile
+import threading
 from pathlib import Path
 from typing import Any, Callable
 
 from .errors import InputError
 
+_UMASK_LOCK = threading.Lock()
+
+
+def current_umask() -> int:
+    """The process umask (read without leaving it changed)."""
+    with _UMASK_LOCK:
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return mask
+
+
+def is_stream(path: str | os.PathLike) -> bool:
+    """True for a path that names (through links) a character device, a FIFO or a socket."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return stat.S_ISCHR(mode) or stat.S_ISFIFO(mode) or stat.S_ISSOCK(mode)
+
+
+def resolve_target(path: str | os.PathLike) -> Path:
+    """The file a write to ``path`` replaces: ``path`` itself, or the end of its symlink chain."""
+    p = Path(path)
+    return Path(os.path.realpath(p)) if p.is_symlink() else p
+
 
 def check_target(path: str | os.PathLike | None, option: str, folder: bool = False) -> Path | None:
     """Refuse an output target before any work: ``path`` (a file, or with ``folder``
-    a folder) must be creatable in its nearest existing folder. Returns the path."""
+    a folder) must be creatable in its nearest existing folder, or be a writable
+    device or FIFO. Returns the path."""
     if path is None:
         return None
     p = Path(path)
@@ -21,7 +56,12 @@ def check_target(path: str | os.PathLike | None, option: str, folder: bool = Fal
         raise InputError(f"{path}: {option} exists and is not a folder")
     if not folder and p.is_dir():
         raise InputError(f"{path}: {option} names a folder, not a file")
-    anc = p if folder else (p.parent if str(p.parent) else Path("."))
+    if not folder and is_stream(p):
+        if not os.access(p, os.W_OK):
+            raise InputError(f"{path}: {option}: not writable")
+        return p
+    target = p if folder else resolve_target(p)
+    anc = target if folder else (target.parent if str(target.parent) else Path("."))
     while not anc.exists() and anc != anc.parent:
         anc = anc.parent
     if not anc.is_dir():
@@ -35,16 +75,38 @@ def check_target(path: str | os.PathLike | None, option: str, folder: bool = Fal
     return p
 
 
+def temp_beside(final: Path, mode: int | None = None) -> tuple[int, str]:
+    """A new temporary file in ``final``'s folder, with ``mode`` (default: what the
+    umask gives a new file; an existing ``final`` lends its own mode)."""
+    fd, tmp = tempfile.mkstemp(dir=final.parent, prefix=f".{final.name}.", suffix=".tmp")
+    if mode is None:
+        try:
+            mode = stat.S_IMODE(os.stat(final).st_mode)
+        except OSError:
+            mode = 0o666 & ~current_umask()
+    os.fchmod(fd, mode)
+    return fd, tmp
+
+
 def atomic_write(path: str | os.PathLike, write: Callable[[Any], Any], binary: bool = False) -> None:
-    """Call ``write(fh)`` on a temporary file beside ``path``, then rename it to ``path``."""
+    """Call ``write(fh)`` on a temporary file beside ``path``'s target, then rename it
+    into place; a device or FIFO is written directly."""
     path = Path(path)
-    parent = path.parent if str(path.parent) else Path(".")
-    parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{path.name}.", suffix=".tmp")
+    if is_stream(path):
+        with open(path, "wb" if binary else "w") as fh:
+            write(fh)
+        return
+    final = resolve_target(path)
+    if not str(final.parent):
+        final = Path(".") / final
+    final.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = temp_beside(final)
     try:
         with os.fdopen(fd, "wb" if binary else "w") as fh:
             write(fh)
-        os.replace(tmp, path)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, final)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -52,3 +114,7 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Any], Any], binary: b
 
 def write_json(path: str | os.PathLike, data: Any) -> None:
     atomic_write(path, lambda fh: (json.dump(data, fh, indent=2), fh.write("\n")))
+
+
+def write_text(path: str | os.PathLike, text: str) -> None:
+    atomic_write(path, lambda fh: fh.write(text))

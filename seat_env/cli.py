@@ -51,6 +51,16 @@ def _finite(text: str) -> float:
     return _number(text, lambda v: v == v, "a finite number")
 
 
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if not 0 <= v < 2 ** 63:
+        raise argparse.ArgumentTypeError(f"expected a seed between 0 and 2**63 - 1, got {text!r}")
+    return v
+
+
 def _seeds(text: str) -> list[int]:
     out: list[int] = []
     try:
@@ -65,6 +75,8 @@ def _seeds(text: str) -> list[int]:
         raise argparse.ArgumentTypeError(f"expected seeds like 1,2,5-9, got {text!r}") from None
     if not out:
         raise argparse.ArgumentTypeError("expected at least one seed")
+    if any(not 0 <= s < 2 ** 63 for s in out):
+        raise argparse.ArgumentTypeError(f"seeds must be between 0 and 2**63 - 1, got {text!r}")
     return out
 
 
@@ -80,11 +92,19 @@ def _effects(items: Sequence[str] | None) -> dict[str, dict[str, float]]:
     return effects
 
 
-def _plant(name: str, effects: dict | None = None):
-    from .params import load_params
+def _plant(name: str, effects: dict | None = None, allow_out_of_range: bool = False):
+    from .params import check_effect_ranges, load_params
     from .plant.effects import apply_effects
 
-    return apply_effects(load_params(name), effects)
+    params = apply_effects(load_params(name, allow_out_of_range=allow_out_of_range), effects)
+    check_effect_ranges(params, "--effect", allow_out_of_range)
+    return params
+
+
+def _check_samples(n_samples: float, what: str, hint: str) -> None:
+    from .memory import RUN_BYTES_PER_SAMPLE, check_memory
+
+    check_memory(n_samples * RUN_BYTES_PER_SAMPLE, what, hint)
 
 
 # ----------------------------------------------------------------------------- commands
@@ -94,21 +114,29 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     from .runs import write_run
     from .simulate import Controller, Setup, simulate
 
+    from .runs import check_run_name
+
     effects = _effects(a.effect)
-    params = _plant(a.plant, effects)
+    params = _plant(a.plant, effects, a.allow_out_of_range)
     out = check_target(a.out, "--out", folder=True)
+    name = a.name or f"{a.controller}-{a.load:g}kg-{a.rms:g}ms2-s{a.seed}"
+    check_run_name(out, name, a.overwrite)
+    _check_samples(a.duration * a.fs, f"simulate: --duration {a.duration:g} s at --fs {a.fs:g} Hz",
+                   "shorten --duration or lower --fs")
     if a.controller == "constant":
+        if a.u is not None and not params.u_min <= a.u <= params.u_max:
+            raise InputError(f"--u {a.u:g} V is outside the plant's driver range {params.u_min:g}-"
+                             f"{params.u_max:g} V")
         ctrl = Controller("constant", u=params.u_min if a.u is None else a.u)
     else:
         if a.u is not None:
             raise InputError("--u applies to --controller constant only")
         ctrl = Controller("skyhook", g_sky=a.g_sky)
     exc = white_noise(a.rms, a.duration, a.fs, seed=a.seed)
-    name = a.name or f"{a.controller}-{a.load:g}kg-{a.rms:g}ms2-s{a.seed}"
     notes = f"seat-env simulate, plant {a.plant}" + (f", effects {json.dumps(effects)}" if effects else "")
     run = simulate(params, a.load, exc, ctrl, Setup(fs=a.fs, control_hz=a.control_hz), name=name, notes=notes)
     run.meta["excitation"].update({"kind": "white-noise", "band_hz": [0.5, 10.0], "seed": a.seed})
-    stem = write_run(run, out)
+    stem = write_run(run, out, overwrite=a.overwrite)
     from .metrics import criteria
 
     c = criteria(run.a_base, run.a_seat, run.x_rel, run.fs)
@@ -117,17 +145,20 @@ def cmd_simulate(a: argparse.Namespace) -> int:
 
 
 def cmd_replay(a: argparse.Namespace) -> int:
-    from .runs import read_run, run_stem, write_run
+    from .runs import check_run_name, read_run, run_stem, write_run
     from .simulate import replay
 
-    params = _plant(a.plant, _effects(a.effect))
+    params = _plant(a.plant, _effects(a.effect), a.allow_out_of_range)
     out = check_target(a.out, "--out", folder=True)
-    run = read_run(a.run)
     src = run_stem(Path(a.run).resolve())
     if out.resolve() == src.parent:
-        raise InputError(f"{a.out}: --out is the run's own folder; the replay would overwrite {run.name}.csv")
+        raise InputError(f"{a.out}: --out is the run's own folder; the replay would overwrite {src.name}.csv")
+    check_run_name(out, src.name, a.overwrite)
+    run = read_run(a.run)
+    _check_samples(run.t.size, f"replay of {run.label()} ({run.t.size} samples)",
+                   "replay a shorter run (split its CSV)")
     model = replay(params, run)
-    stem = write_run(model, out)
+    stem = write_run(model, out, overwrite=a.overwrite)
     from .metrics import criteria
 
     cm = criteria(run.a_base, run.a_seat, run.x_rel, run.fs)
@@ -165,6 +196,12 @@ def cmd_evaluate(a: argparse.Namespace) -> int:
     check_target(a.json, "--json")
     effects = _effects(a.effect)
     model = _plant(a.plant)
+    from .params import check_effect_ranges
+    from .plant.effects import apply_effects
+
+    check_effect_ranges(apply_effects(model, effects), "--effect", a.allow_out_of_range)
+    _check_samples(a.duration * 1000.0 * len(a.rms), f"evaluate: --duration {a.duration:g} s x {len(a.rms)} --rms",
+                   "shorten --duration or give fewer --rms")
     if a.agent != "constant" and a.u is not None:
         raise InputError("--u applies to --agent constant only")
     if a.agent not in ("skyhook", "guard") and a.g_sky is not None:
@@ -271,13 +308,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--g-sky", type=_non_negative, help="sky-hook gain, V s/m (default: the preset's)")
     p.add_argument("--rms", type=_positive, required=True, help="base RMS acceleration, m/s^2")
     p.add_argument("--duration", type=_positive, required=True, metavar="S", help="seconds")
-    p.add_argument("--seed", type=int, required=True, help="excitation seed")
+    p.add_argument("--seed", type=_seed, required=True, help="excitation seed (>= 0)")
     p.add_argument("--out", required=True, metavar="DIR", help="folder for the run")
     p.add_argument("--name", help="run name (file stem)")
     p.add_argument("--fs", type=_positive, default=1000.0, help="sample rate, Hz (default 1000)")
     p.add_argument("--control-hz", type=_positive, help="controller rate, Hz (default: every sample)")
     p.add_argument("--effect", action="append", metavar="NAME:key=value,...",
                    help="switch an effect on in the simulated plant (repeatable)")
+    p.add_argument("--allow-out-of-range", action="store_true",
+                   help="accept effect values outside the catalogue's documented ranges")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing run of the same name")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("replay", help="replay a measured run through the model",
@@ -287,6 +327,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plant", default="paper")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--effect", action="append", metavar="NAME:key=value,...")
+    p.add_argument("--allow-out-of-range", action="store_true",
+                   help="accept effect values outside the catalogue's documented ranges")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing run of the same name")
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("benchmark", help="paper tables or the controller front",
@@ -311,11 +354,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--load", type=_non_negative, required=True, metavar="KG")
     p.add_argument("--rms", type=_floats, required=True, metavar="R1,R2,...")
     p.add_argument("--duration", type=_positive, required=True, metavar="S")
-    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--seed", type=_seed, required=True)
     p.add_argument("--json", metavar="OUT")
     p.add_argument("--plant", default="paper", help="the model preset the agent and env use")
     p.add_argument("--effect", action="append", metavar="NAME:key=value,...",
                    help="evaluate on an augmented plant (the agent still reads the preset)")
+    p.add_argument("--allow-out-of-range", action="store_true",
+                   help="accept effect values outside the catalogue's documented ranges")
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("bench", help="speed benchmarks", description="Speed figures, measured in this process "
@@ -358,8 +403,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    return run_command(parser.parse_args(argv))
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("seat-env: interrupted", file=sys.stderr)
+        return 130
+    return run_command(args)
+
+
+#: What to change when a command runs out of memory.
+MEMORY_HINTS = {"simulate": "shorten --duration or lower --fs", "replay": "replay a shorter run (split its CSV)",
+                "evaluate": "shorten --duration or give fewer --rms", "benchmark": "shorten --duration or give "
+                "fewer --seeds", "calibrate": "shorten --duration or give fewer --seeds", "train": "lower --n-envs",
+                "diagnose": "use fewer or shorter runs, or --workers 1", "fit-damper": "use a shorter record"}
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -371,12 +428,12 @@ def run_command(args: argparse.Namespace) -> int:
             code = args.func(args)
         except SeatEnvError as exc:
             _print_warnings(caught)
-            print(f"seat-env: error: {exc}", file=sys.stderr)
+            print(f"seat-env: error: {one_line(str(exc))}", file=sys.stderr)
             return 2
         except MemoryError:
             _print_warnings(caught)
-            print("seat-env: error: not enough memory for this job (shorten --duration or lower --fs)",
-                  file=sys.stderr)
+            hint = MEMORY_HINTS.get(getattr(args, "command", None), "a smaller job")
+            print(f"seat-env: error: not enough memory for this job ({hint})", file=sys.stderr)
             return 2
         except OSError as exc:
             if isinstance(exc, BrokenPipeError):  # e.g. `seat-env benchmark paper | head`
@@ -397,8 +454,14 @@ def _print_warnings(caught) -> None:
     from .runs import RunWarning
 
     for w in caught:
+def one_line(text: str, limit: int = 600) -> str:
+    """A message on one line, at most ``limit`` characters."""
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
         if issubclass(w.category, RunWarning):
-            print(f"seat-env: warning: {w.message}", file=sys.stderr)
+            print(f"seat-env: warning: {one_line(str(w.message))}", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -33,15 +33,50 @@ def config_path(kind: str, name: str) -> Path:
     raise InputError(f"{name}: no such {kind} config (known: {', '.join(known) or 'none'})")
 
 
+def _unique_key_loader():
+    """PyYAML's SafeLoader, refusing a mapping that holds a key twice (the plain
+    loader keeps the last one silently)."""
+    import yaml
+
+    class UniqueKeyLoader(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            seen: dict[Any, Any] = {}
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=deep)
+                try:
+                    first = seen.setdefault(key, key_node)
+                except TypeError:
+                    continue  # an unhashable key: the base class reports it
+                if first is not key_node:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"line {key_node.start_mark.line + 1}: key {key!r} appears twice "
+                                    f"(first at line {first.start_mark.line + 1})", key_node.start_mark)
+            return super().construct_mapping(node, deep=deep)
+
+    return UniqueKeyLoader
+
+
 def read_yaml(path: Path) -> Any:
+    """A YAML file's content (safe loading: data, never code); a key given twice,
+    invalid YAML or an unreadable file is one line naming the file."""
     import yaml
 
     try:
-        return yaml.safe_load(Path(path).read_text())
-    except yaml.YAMLError as exc:
-        raise InputError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+        text = Path(path).read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a UTF-8 text file") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot be read ({exc.strerror})") from None
+    try:
+        return yaml.load(text, Loader=_unique_key_loader())
+    except yaml.MarkedYAMLError as exc:
+        where = f"line {exc.problem_mark.line + 1}: " if exc.problem_mark is not None else ""
+        problem = exc.problem or str(exc).splitlines()[0]
+        if problem.startswith("line "):
+            raise InputError(f"{path}: {problem}") from None
+        raise InputError(f"{path}: {where}not valid YAML ({problem})") from None
+    except (yaml.YAMLError, RecursionError, ValueError, OverflowError) as exc:
+        raise InputError(f"{path}: not valid YAML ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
 
 
 def load_config(kind: str, name: str) -> Any:

@@ -3,24 +3,32 @@
 
 Every refusal is a :class:`~seat_env.errors.RunFormatError` whose one-line
 message names the file, the line or column, and what is wrong. A run that is
-merely short or noisy is read with a :class:`RunWarning`.
+merely short or noisy is read with a :class:`RunWarning`. Beyond the format,
+each run is checked for physical sanity (:mod:`seat_env.sanity`): dead
+channels, the kinematic identity, accelerations in g, the driver's range; a
+folder is checked for duplicate runs, and :func:`check_disjoint` keeps
+held-out runs apart from fit runs.
 """
 
 from __future__ import annotations
 
-import io
+import contextlib
+import fcntl
 import json
 import math
 import os
-import tempfile
+import re
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
+from . import sanity
+from .atomic import temp_beside
 from .errors import RunFormatError
+from .memory import check_memory, format_size
 
 REQUIRED = ("t", "a_base", "a_seat", "x_rel", "u")
 OPTIONAL = ("i", "f_damper", "v_rel", "v_abs")
@@ -36,10 +44,14 @@ SI_LIMITS = {"x_rel": 0.5, "a_base": 500.0, "a_seat": 500.0, "u": 100.0, "i": 50
              "f_damper": 1.0e5, "v_rel": 20.0, "v_abs": 20.0}
 #: RMS of a_seat above this frequency, relative to its RMS below, beyond which a run is "noisy".
 NOISE_SPLIT_HZ, NOISE_RATIO = 40.0, 0.25
+#: Peak memory of reading a run, as a multiple of its CSV's size (measured: 2-3x; stated bound).
+READ_MEMORY_FACTOR = 4.0
+#: Bytes of the file read before parsing, to refuse binary files at once.
+_HEAD_BYTES = 1 << 16
 
 
 class RunWarning(UserWarning):
-    """A run that is read but deserves a look (short, noisy)."""
+    """A run that is read but deserves a look (short, noisy, implausible)."""
 
 
 @dataclass
@@ -54,6 +66,8 @@ class MeasuredRun:
     u: np.ndarray
     meta: dict[str, Any]
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    #: where the run was read from (its CSV), for messages; None for a run made in memory
+    source: str | None = None
 
     @property
     def fs(self) -> float:
@@ -80,6 +94,9 @@ class MeasuredRun:
         cols = {k: getattr(self, k) for k in REQUIRED}
         cols.update(self.extra)
         return cols
+
+    def label(self) -> str:
+        return self.source or self.name
 
 
 def _fail(msg: str):
@@ -109,38 +126,61 @@ def list_runs(folder: str | os.PathLike) -> list[Path]:
     d = Path(folder)
     if not d.is_dir():
         _fail(f"{d}: not a folder of runs")
-    stems = sorted({run_stem(p) for p in d.iterdir() if p.suffix.lower() in (".csv", ".json")})
+    stems = sorted({run_stem(p) for p in d.iterdir()
+                    if p.suffix.lower() in (".csv", ".json") and not p.name.startswith(".")})
     if not stems:
         _fail(f"{d}: holds no runs (no NAME.csv / NAME.json pairs)")
     return stems
 
 
 def read_runs(folder: str | os.PathLike) -> list[MeasuredRun]:
-    return [read_run(s) for s in list_runs(folder)]
+    """Every run of ``folder``; refuses a folder holding the same run twice (by content)."""
+    runs = [read_run(s) for s in list_runs(folder)]
+    for a, b in sanity.same_content_pairs(runs, runs):
+        _fail(f"{b.label()}: holds the same samples as {a.label()}; a folder must not hold a run twice")
+    return runs
+
+
+def check_disjoint(fit_runs: Sequence[MeasuredRun], holdout_runs: Sequence[MeasuredRun],
+                   what: str = "held-out") -> None:
+    """Refuse ``holdout_runs`` that repeat a run of ``fit_runs`` (same samples, whatever
+    the names): a held-out run must be another test, or it validates nothing."""
+    for f, h in sanity.same_content_pairs(fit_runs, holdout_runs):
+        _fail(f"{h.label()}: this {what} run holds the same samples as the fit run {f.label()}; "
+              f"{what} runs must be other tests")
 
 
 def read_run(path: str | os.PathLike) -> MeasuredRun:
     """Read and validate one run given its CSV, its JSON or their common stem."""
     csv_path, json_path = _pair(path)
-    meta = _read_sidecar(json_path)
-    names, data = _read_csv(csv_path)
+    with _folder_lock(csv_path.parent, shared=True):  # both halves from one writer
+        meta = _read_sidecar(json_path)
+        names, data = _read_csv(csv_path)
     cols = {n: data[:, j] for j, n in enumerate(names)}
     run = MeasuredRun(name=run_stem(csv_path).name, t=cols["t"], a_base=cols["a_base"], a_seat=cols["a_seat"],
                       x_rel=cols["x_rel"], u=cols["u"], meta=meta,
-                      extra={n: c for n, c in cols.items() if n not in REQUIRED})
-    _check_signals(run, str(csv_path))
+                      extra={n: c for n, c in cols.items() if n not in REQUIRED}, source=str(csv_path))
+    _check_signals(run, str(csv_path), lambda row: f"line {_line_of_row(csv_path, row)}")
     return run
 
 
 def _read_sidecar(path: Path) -> dict[str, Any]:
+    if path.stat().st_size > 1 << 20:
+        _fail(f"{path}: {format_size(path.stat().st_size)} is too large for a sidecar (at most 1 MB)")
     try:
         meta = json.loads(path.read_text(encoding="utf-8-sig"))
     except UnicodeDecodeError:
         _fail(f"{path}: not a text file")
     except json.JSONDecodeError as exc:
         _fail(f"{path}: line {exc.lineno}: not valid JSON ({exc.msg})")
+    except RecursionError:
+        _fail(f"{path}: nested too deeply to be a sidecar")
     check_meta(meta, str(path))
     return meta
+
+
+def _is_number(val: Any) -> bool:
+    return not isinstance(val, bool) and isinstance(val, (int, float)) and math.isfinite(val)
 
 
 def check_meta(meta: Any, where: str) -> None:
@@ -150,26 +190,25 @@ def check_meta(meta: Any, where: str) -> None:
     if "load_kg" not in meta:
         _fail(f"{where}: missing required field 'load_kg'")
     load = meta["load_kg"]
-    if isinstance(load, bool) or not isinstance(load, (int, float)) or not math.isfinite(load) \
-            or not 0.0 <= load <= 1000.0:
-        _fail(f"{where}: field 'load_kg' must be a mass in kg between 0 and 1000, got {load!r}")
+    if not _is_number(load) or not 0.0 <= load <= 1000.0:
+        _fail(f"{where}: field 'load_kg' must be a mass in kg between 0 and 1000, got {_show(load)}")
     if "controller" not in meta:
         _fail(f"{where}: missing required field 'controller'")
     ctrl = meta["controller"]
     if not isinstance(ctrl, dict) or "type" not in ctrl:
         _fail(f"{where}: field 'controller' must be an object with a 'type'")
     kind = ctrl["type"]
-    if kind not in CONTROLLER_TYPES:
-        _fail(f"{where}: unknown controller type {kind!r} (known: {', '.join(CONTROLLER_TYPES)})")
+    if not isinstance(kind, str) or kind not in CONTROLLER_TYPES:
+        _fail(f"{where}: unknown controller type {_show(kind)} (known: {', '.join(CONTROLLER_TYPES)})")
     numeric = {"constant": ("u",), "skyhook": ("g_sky",), "other": ()}[kind]
     for key in numeric:
         if key not in ctrl:
             _fail(f"{where}: controller {kind!r} needs field {key!r}")
     for key in ("u", "g_sky", "u_min", "u_max"):
-        if key in ctrl:
-            val = ctrl[key]
-            if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
-                _fail(f"{where}: controller field {key!r} must be a finite number, got {val!r}")
+        if key in ctrl and not _is_number(ctrl[key]):
+            _fail(f"{where}: controller field {key!r} must be a finite number, got {_show(ctrl[key])}")
+    if "u_min" in ctrl and "u_max" in ctrl and ctrl["u_max"] < ctrl["u_min"]:
+        _fail(f"{where}: controller field 'u_max' ({ctrl['u_max']:g}) is below 'u_min' ({ctrl['u_min']:g})")
     if kind == "other" and not isinstance(ctrl.get("name"), str):
         _fail(f"{where}: controller 'other' needs a 'name' string")
     exc = meta.get("excitation")
@@ -177,19 +216,73 @@ def check_meta(meta: Any, where: str) -> None:
         _fail(f"{where}: field 'excitation' must be an object")
 
 
+def _show(val: Any, limit: int = 60) -> str:
+    """A value for a one-line message: short, numbers as plain numbers."""
+    if isinstance(val, (float, np.floating)):
+        text = f"{float(val):.6g}"
+    elif isinstance(val, (np.integer,)):
+        text = str(int(val))
+    else:
+        text = repr(val)
+    text = text.replace("\n", " ").replace("\r", " ")
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _unquote(name: str) -> str:
     return name[1:-1].strip() if len(name) >= 2 and name[0] == name[-1] == '"' else name
 
 
-def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
-    try:
-        text = path.read_text(encoding="utf-8-sig")  # a spreadsheet's byte-order mark is not a column name
-    except UnicodeDecodeError:
-        _fail(f"{path}: not a text file")
-    lines = text.splitlines()
-    if not lines or not lines[0].strip():
+def _strip_comment(line: str) -> str:
+    return line.split("#", 1)[0]
+
+
+def _data_lines(path: Path) -> Iterator[tuple[int, str]]:
+    """(line number, text) of each data row, as the parser sees them: the header,
+    blank lines and ``#`` comments are skipped; streamed, never all in memory."""
+    with open(path, encoding="utf-8-sig", newline=None) as fh:
+        next(fh, None)
+        for no, line in enumerate(fh, start=2):
+            body = _strip_comment(line)
+            if body.strip():
+                yield no, body
+
+
+def _line_of_row(path: Path, row: int) -> int:
+    for k, (no, _) in enumerate(_data_lines(path)):
+        if k == row:
+            return no
+    return row + 2
+
+
+def _cell(path: Path, row: int, col: int) -> str:
+    for k, (_, body) in enumerate(_data_lines(path)):
+        if k == row:
+            cells = body.split(",")
+            return cells[col].strip() if col < len(cells) else ""
+    return "?"
+
+
+def _read_header(path: Path) -> list[str]:
+    with open(path, "rb") as fh:
+        head = fh.read(_HEAD_BYTES)
+    if b"\x00" in head:
+        _fail(f"{path}: not a text file (it holds NUL bytes)")
+    text = head.decode("utf-8", errors="replace").lstrip("\ufeff")
+    if not text.strip():
         _fail(f"{path}: line 1: empty file, expected a header of column names")
-    names = [_unquote(c.strip()) for c in lines[0].split(",")]
+    first = re.split(r"\r\n|\r|\n", text, maxsplit=1)[0]
+    if len(first) >= _HEAD_BYTES - 4 and not re.search(r"[\r\n]", text):
+        _fail(f"{path}: line 1: no end of line in the first {_HEAD_BYTES // 1024} KiB; not a CSV of samples")
+    if "\ufffd" in first:
+        _fail(f"{path}: line 1: not UTF-8 text")
+    if not first.strip():
+        _fail(f"{path}: line 1: empty line, expected a header of column names")
+    if "," not in first:
+        for sep, what in ((";", "';'"), ("\t", "tabs")):
+            if sep in first:
+                _fail(f"{path}: line 1: columns are separated by {what}; the contract wants ',' between "
+                      "values and '.' as the decimal point (a spreadsheet's regional export?)")
+    names = [_unquote(c.strip()) for c in first.split(",")]
     if any(not n for n in names):
         _fail(f"{path}: line 1: empty column name in the header")
     dup = sorted({n for n in names if names.count(n) > 1})
@@ -198,45 +291,53 @@ def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
     missing = [n for n in REQUIRED if n not in names]
     if missing:
         _fail(f"{path}: line 1: missing required column {missing[0]!r} (need {', '.join(REQUIRED)})")
-    if len(lines) < 2:
+    return names
+
+
+def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    size = path.stat().st_size
+    check_memory(READ_MEMORY_FACTOR * size, f"{path}: reading this {format_size(size)} run",
+                 "split the run into shorter files")
+    names = _read_header(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # numpy's "input contained no data"
+        try:
+            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, encoding="utf-8-sig",
+                              comments="#", dtype=float)
+        except UnicodeDecodeError:
+            _fail(f"{path}: not UTF-8 text")
+        except ValueError:
+            _locate_bad_cell(path, names)
+            raise  # pragma: no cover - _locate_bad_cell always raises
+    if data.shape[0] == 0:
         _fail(f"{path}: no data rows below the header")
-    try:
-        data = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1, ndmin=2)
-    except ValueError:
-        _locate_bad_cell(path, lines, names)
-        raise  # pragma: no cover - _locate_bad_cell always raises
     if data.shape[1] != len(names):
-        _locate_bad_cell(path, lines, names)
+        _locate_bad_cell(path, names)
     bad = ~np.isfinite(data)
     if bad.any():
         r, c = np.argwhere(bad)[0]
-        line_no = _data_line_numbers(lines)[r]
-        _fail(f"{path}: line {line_no}: column {names[c]!r}: value {lines[line_no - 1].split(',')[c].strip()!r}"
-              " is not finite")
+        _fail(f"{path}: line {_line_of_row(path, int(r))}: column {names[c]!r}: value "
+              f"{_show(_cell(path, int(r), int(c)))} is not finite")
     return names, data
 
 
-def _data_line_numbers(lines: list[str]) -> list[int]:
-    return [i + 1 for i, ln in enumerate(lines) if i > 0 and ln.strip()]
-
-
-def _locate_bad_cell(path: Path, lines: list[str], names: list[str]) -> None:
-    for i in range(1, len(lines)):
-        ln = lines[i]
-        if not ln.strip():
-            continue
-        cells = ln.split(",")
+def _locate_bad_cell(path: Path, names: list[str]) -> None:
+    for no, body in _data_lines(path):
+        cells = body.split(",")
         if len(cells) != len(names):
-            _fail(f"{path}: line {i + 1}: {len(cells)} values for {len(names)} columns")
+            _fail(f"{path}: line {no}: {len(cells)} values for {len(names)} columns")
         for name, cell in zip(names, cells):
             try:
                 float(cell)
             except ValueError:
-                _fail(f"{path}: line {i + 1}: column {name!r}: value {cell.strip()!r} is not a number")
+                hint = " (a decimal comma?)" if re.fullmatch(r"\s*[-+]?\d+,\d+\s*", cell) else ""
+                _fail(f"{path}: line {no}: column {name!r}: value {_show(cell.strip())} is not a number{hint}")
     _fail(f"{path}: could not be read as numbers")
 
 
-def _check_signals(run: MeasuredRun, where: str) -> None:
+def _check_signals(run: MeasuredRun, where: str, locate: Callable[[int], str]) -> None:
+    """The contract's checks on the samples, then the physical sanity checks;
+    ``locate(row)`` names a data row (``line 12`` in a file)."""
     t = run.t
     n = t.size
     if n < 3:
@@ -244,28 +345,33 @@ def _check_signals(run: MeasuredRun, where: str) -> None:
     dt = np.diff(t)
     if np.any(dt <= 0):
         k = int(np.argmax(dt <= 0))
-        _fail(f"{where}: line {k + 3}: column 't': time does not increase ({t[k]!r} then {t[k + 1]!r})")
+        _fail(f"{where}: {locate(k + 1)}: column 't': time does not increase ({_show(t[k])} s then "
+              f"{_show(t[k + 1])} s)")
     step = (t[-1] - t[0]) / (n - 1)
     dev = np.abs(dt - step)
     if np.max(dev) > 1e-3 * step + 1e-9:
         k = int(np.argmax(dev))
-        _fail(f"{where}: line {k + 3}: column 't': non-uniform sampling (step {dt[k]:.6g} s, "
+        _fail(f"{where}: {locate(k + 1)}: column 't': non-uniform sampling (step {dt[k]:.6g} s, "
               f"expected {step:.6g} s)")
     fs = 1.0 / step
     if not FS_RANGE_HZ[0] <= fs <= FS_RANGE_HZ[1]:
         _fail(f"{where}: column 't': sample rate {fs:.6g} Hz is outside {FS_RANGE_HZ[0]:g}-"
               f"{FS_RANGE_HZ[1]:g} Hz (is t in seconds?)")
     duration = n * step
-    if duration < MIN_DURATION_S:
-        _fail(f"{where}: only {duration:.3g} s of data, at least {MIN_DURATION_S:g} s needed")
+    if duration < MIN_DURATION_S * (1.0 - 1e-9):
+        _fail(f"{where}: only {duration:.6g} s of data ({n} samples at {fs:.6g} Hz), at least "
+              f"{MIN_DURATION_S:g} s needed")
     for name, limit in SI_LIMITS.items():
         if name in run.columns():
             col = run.column(name)
-            peak = float(np.max(np.abs(col)))
-            if peak > limit:
-                k = int(np.argmax(np.abs(col)))
-                _fail(f"{where}: line {k + 2}: column {name!r}: {col[k]:.6g} {UNITS[name]} is beyond "
+            k = int(np.argmax(np.abs(col)))
+            if abs(col[k]) > limit:
+                _fail(f"{where}: {locate(k)}: column {name!r}: {col[k]:.6g} {UNITS[name]} is beyond "
                       f"+-{limit:g} {UNITS[name]}; values must be SI")
+    for problem in sanity.check_run(run, fs, locate):
+        if problem.error:
+            _fail(f"{where}: {problem.text}")
+        warnings.warn(f"{where}: {problem.text}", RunWarning, stacklevel=3)
     if duration < SHORT_DURATION_S:
         warnings.warn(f"{where}: only {duration:.1f} s of data; spectra will be coarse", RunWarning,
                       stacklevel=3)
@@ -292,13 +398,55 @@ def _format_columns(run: MeasuredRun) -> tuple[list[str], np.ndarray]:
     return order, data
 
 
-def write_run(run: MeasuredRun, out_dir: str | os.PathLike, name: str | None = None) -> Path:
+_BAD_NAME = re.compile(r"[/\\\x00-\x1f\x7f]")
+
+
+def check_run_name(out_dir: str | os.PathLike, name: str, overwrite: bool = False) -> None:
+    """Refuse a run name that is not a plain file stem inside ``out_dir`` (no folders,
+    no ``..``), or that names an existing run there unless ``overwrite``."""
+    out = Path(out_dir)
+    if not isinstance(name, str) or not name.strip() or name in (".", "..") or _BAD_NAME.search(name) \
+            or name.startswith(".") or len(name.encode()) > 200:
+        _fail(f"{out}: run name {_show(name)} must be a plain file name (no '/', '\\', '..', leading '.' "
+              "or control characters, at most 200 bytes)")
+    if not overwrite:
+        for ext in (".csv", ".json"):
+            p = out / f"{name}{ext}"
+            if os.path.lexists(p):
+                _fail(f"{p}: a run named {name!r} already exists in {out} (--overwrite replaces it)")
+
+
+@contextlib.contextmanager
+def _folder_lock(folder: Path, shared: bool = False) -> Iterator[None]:
+    """A lock on ``folder`` (flock on its descriptor): writers of runs into one folder
+    take turns (exclusive) and readers read while no writer renames (shared), so a
+    run's two halves always come from one writer."""
+    fd = os.open(folder if str(folder) else ".", os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH if shared else fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _write_csv(fh, names: list[str], data: np.ndarray) -> None:
+    fh.write(",".join(names) + "\n")
+    fmt = ",".join(["%.10g"] + ["%.9g"] * (len(names) - 1))
+    for k in range(0, data.shape[0], 20_000):
+        np.savetxt(fh, data[k:k + 20_000], fmt=fmt)
+
+
+def write_run(run: MeasuredRun, out_dir: str | os.PathLike, name: str | None = None,
+              overwrite: bool = False) -> Path:
     """Validate ``run`` and write ``NAME.csv`` + ``NAME.json`` into ``out_dir``.
 
-    Both files appear together or not at all (written to temporary files first,
-    then renamed). Returns the stem path."""
-    stem_name = name or run.name
+    Both files appear together or not at all: each is written to a temporary file
+    first, and the two are renamed into place while this writer holds the folder's
+    lock. An existing run of that name is refused unless ``overwrite``. Returns the
+    stem path."""
+    stem_name = run.name if name is None else name
     out = Path(out_dir)
+    check_run_name(out, stem_name, overwrite)
     where = str(out / f"{stem_name}.csv")
     check_meta(run.meta, str(out / f"{stem_name}.json"))
     names, data = _format_columns(run)
@@ -308,24 +456,27 @@ def write_run(run: MeasuredRun, out_dir: str | os.PathLike, name: str | None = N
         _fail(f"{where}: column {col!r} holds non-finite values; nothing written")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RunWarning)
-        _check_signals(run, where)
+        _check_signals(run, where, lambda row: f"sample {row}")
     out.mkdir(parents=True, exist_ok=True)
-    buf = io.StringIO()
-    fmts = ["%.10g"] + ["%.9g"] * (len(names) - 1)
-    np.savetxt(buf, data, delimiter=",", fmt=fmts, header=",".join(names), comments="")
-    payload = {out / f"{stem_name}.csv": buf.getvalue(),
-               out / f"{stem_name}.json": json.dumps(run.meta, indent=2) + "\n"}
-    tmp_paths = []
+    finals = (out / f"{stem_name}.csv", out / f"{stem_name}.json")
+    writers = (lambda fh: _write_csv(fh, names, data),
+               lambda fh: fh.write(json.dumps(run.meta, indent=2) + "\n"))
+    tmps: list[str] = []
     try:
-        for final, text in payload.items():
-            fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{final.name}.", suffix=".tmp")
+        for final, write in zip(finals, writers):
+            fd, tmp = temp_beside(final)
+            tmps.append(tmp)
             with os.fdopen(fd, "w") as fh:
-                fh.write(text)
-            tmp_paths.append((tmp, final))
-        for tmp, final in tmp_paths:
-            os.replace(tmp, final)
+                write(fh)
+                fh.flush()
+                os.fsync(fh.fileno())
+        with _folder_lock(out):
+            check_run_name(out, stem_name, overwrite)
+            for tmp, final in zip(tmps, finals):
+                os.replace(tmp, final)
     finally:
-        for tmp, _ in tmp_paths:
+        for tmp in tmps:
             if os.path.exists(tmp):
                 os.unlink(tmp)
     return out / stem_name
+

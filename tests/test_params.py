@@ -41,10 +41,79 @@ def test_params_are_immutable():
     ({"delay_s": 5.0}, "delay_s"),
 ])
 def test_bad_parameters_are_refused(data, msg):
+    full = {**load_params("paper").to_dict(nominal_only=True), **data}
     with pytest.raises(InputError, match=msg):
-        params_from_mapping(data, "test.yaml")
+        params_from_mapping(full, "test.yaml")
 
 
 def test_unknown_preset_names_the_known_ones():
     with pytest.raises(InputError, match="paper"):
         load_params("nope")
+
+
+def _write_plant(path, data, extra_lines=""):
+    path.write_text("".join(f"{k}: {v!r}\n" for k, v in data.items()) + extra_lines)
+    return str(path)
+
+
+@pytest.mark.parametrize("drop", [["k_spring"], ["u_max", "g_sky"], list(NOMINAL_KEYS[1:])])
+def test_missing_keys_are_refused_by_name(tmp_path, drop):
+    data = {k: v for k, v in load_params("paper").to_dict(nominal_only=True).items() if k not in drop}
+    with pytest.raises(InputError, match="missing plant parameter") as exc:
+        load_params(_write_plant(tmp_path / "p.yaml", data))
+    msg = str(exc.value)
+    assert all(k in msg for k in drop) and "\n" not in msg
+
+
+@pytest.mark.parametrize("text", ["", "# only a comment\n"])
+def test_empty_plant_file_is_refused(tmp_path, text):
+    (tmp_path / "e.yaml").write_text(text)
+    with pytest.raises(InputError, match="empty plant file"):
+        load_params(str(tmp_path / "e.yaml"))
+
+
+def test_duplicate_keys_are_refused_naming_key_and_lines(tmp_path):
+    data = load_params("paper").to_dict(nominal_only=True)
+    path = _write_plant(tmp_path / "d.yaml", data, "k_spring: 1950.0\n")
+    with pytest.raises(InputError, match=r"line 24: key 'k_spring' appears twice \(first at line 2\)"):
+        load_params(path)
+
+
+def test_presets_load_and_a_saved_file_round_trips(tmp_path):
+    for name in ("paper", "passive"):
+        p = load_params(name)
+        save_params(p, tmp_path / f"{name}.yaml")
+        assert load_params(str(tmp_path / f"{name}.yaml")) == p
+
+
+def _outside(p):
+    """A value just outside the documented range of catalogue parameter ``p``."""
+    return p.high * 1.5 if p.high > 0 else p.low - 1.0
+
+
+def test_effect_values_outside_the_catalogue_are_refused_unless_allowed(tmp_path):
+    from seat_env.plant.effects import EFFECTS
+
+    nominal = load_params("paper").to_dict(nominal_only=True)
+    checked = 0
+    for effect in EFFECTS.values():
+        for p in effect.params:
+            bad = _outside(p)
+            if bad == getattr(PlantParams(), p.key) or (p.key.endswith("mass_ratio") and bad >= 1.0) or \
+                    (p.key == "free_play_hold" and bad > 1.0):
+                continue  # outside the catalogue and also impossible: refused by PlantParams itself
+            path = _write_plant(tmp_path / f"{p.key}.yaml", {**nominal, p.key: bad})
+            with pytest.raises(InputError, match=f"{p.key} = .* outside its documented range"):
+                load_params(path)
+            assert getattr(load_params(path, allow_out_of_range=True), p.key) == bad
+            inside = {**nominal, **effect.typical()}
+            assert load_params(_write_plant(tmp_path / "ok.yaml", inside)) == PlantParams(**inside)
+            checked += 1
+    assert checked >= 8
+
+
+def test_issue_examples_are_refused(tmp_path):
+    nominal = load_params("paper").to_dict(nominal_only=True)
+    for key, value in (("body_f_hz", 100.0), ("free_play_m", 2.0)):
+        with pytest.raises(InputError, match=key):
+            load_params(_write_plant(tmp_path / "x.yaml", {**nominal, key: value}))
