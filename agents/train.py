@@ -118,7 +118,13 @@ def evaluate_policy_batch(model, cfg: dict, loads, rms_values, duration_s: float
 
 def train(algo: str, config: str | None = None, overrides: Sequence[str] | None = None,
           total_timesteps: int | None = None, n_envs: int | None = None, seed: int | None = None,
-          logdir: str | None = None, name: str | None = None, progress: bool = True) -> dict:
+          logdir: str | None = None, name: str | None = None, progress: bool = True,
+          callbacks: Sequence[Any] = (), init_model: str | Path | None = None) -> dict:
+    """Train and write ``run_dir``; returns the ``train.json`` record.
+
+    ``callbacks``: further SB3 callbacks (e.g. the sweep's reporting to Ray Tune).
+    ``init_model``: an SB3 zip saved by this function (``save_policy``) to continue
+    from: its weights, optimiser and timestep count, up to ``total_timesteps``."""
     cfg = load_train_config(algo, config, overrides)
     total = int(total_timesteps if total_timesteps is not None else cfg["total_timesteps"])
     n_envs = int(n_envs if n_envs is not None else cfg.get("n_envs", 8))
@@ -147,9 +153,13 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
     if algo != "ppo":
         policy_kwargs.pop("log_std_init", None)
     model_cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
-    model = model_cls(cfg.get("policy", "MlpPolicy"), vec, seed=seed, device="cpu", verbose=0,
-                      tensorboard_log=str(run_dir), policy_kwargs=policy_kwargs, **kwargs)
-    if algo == "ppo" and cfg.get("policy_init_action") is not None:
+    if init_model is not None:
+        model = model_cls.load(str(init_model), env=vec, device="cpu", tensorboard_log=str(run_dir))
+    else:
+        model = model_cls(cfg.get("policy", "MlpPolicy"), vec, seed=seed, device="cpu", verbose=0,
+                          tensorboard_log=str(run_dir), policy_kwargs=policy_kwargs, **kwargs)
+    start = int(model.num_timesteps)
+    if init_model is None and algo == "ppo" and cfg.get("policy_init_action") is not None:
         # start from a chosen voltage (in [-1, 1] units), e.g. -1 = u_min: the passive seat
         with torch.no_grad():
             model.policy.action_net.bias.fill_(float(cfg["policy_init_action"]))
@@ -179,8 +189,8 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
             super().__init__()
             self.every = int(ev.get("every_steps", 100_000))
             self.ck_every = int(cfg.get("checkpoint_every", 250_000))
-            self.next_eval = self.every
-            self.next_ck = self.ck_every
+            self.next_eval = (start // self.every + 1) * self.every
+            self.next_ck = (start // self.ck_every + 1) * self.ck_every
             self.history: list[dict] = []
 
         def _on_step(self):
@@ -208,8 +218,8 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
 
     evaluator = PhysicalEval()
     t0 = time.perf_counter()
-    model.learn(total_timesteps=total, callback=CallbackList([Progress(), evaluator]), tb_log_name="tb",
-                progress_bar=False)
+    model.learn(total_timesteps=max(total - start, 1), callback=CallbackList([Progress(), evaluator, *callbacks]),
+                tb_log_name="tb", reset_num_timesteps=init_model is None, progress_bar=False)
     wall = time.perf_counter() - t0
     final = run_dir / "final.zip"
     save_policy(model, final, cfg, vec, total, seed, extra={"wall_s": round(wall, 1)})
@@ -245,10 +255,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--name", help="run name (default <algo>-s<seed>-<time>)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", dest="overrides",
                    help="override a config entry, e.g. --set hyper.learning_rate=1e-4 (repeatable)")
+    p.add_argument("--plant", help="plant preset or YAML to train on, e.g. a diagnose --export-plant file "
+                                   "(the same as --set env.plant=...)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run_from_args(a: argparse.Namespace) -> int:
+    overrides = list(a.overrides or [])
+    if getattr(a, "plant", None):
+        overrides.append(f"env.plant={a.plant}")
+    a.overrides = overrides
     rec = train(a.algo, a.config, a.overrides, a.total_timesteps, a.n_envs, a.seed, a.logdir, a.name,
                 progress=not a.no_progress)
     print(f"trained {rec['algo']} for {rec['total_timesteps']} steps in {rec['wall_s']:.0f} s "

@@ -394,6 +394,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_diagnose(sub)
     add_fit_damper(sub)
 
+    from .sweep.driver import add_parser as add_sweep
+
+    add_sweep(sub)
+
     p = sub.add_parser("demo", help="simulate a run and print the paper benchmark",
                        description="The main job: simulate a sky-hook run, run the paper benchmark, print the table.")
     p.add_argument("--out", default="out/demo", metavar="DIR")
@@ -450,16 +454,16 @@ def run_command(args: argparse.Namespace) -> int:
     return code
 
 
-def _print_warnings(caught) -> None:
-    from .runs import RunWarning
-
-    for w in caught:
 def one_line(text: str, limit: int = 600) -> str:
     """A message on one line, at most ``limit`` characters."""
     text = " ".join(text.split())
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
+def _print_warnings(caught) -> None:
+    from .runs import RunWarning
+
+    for w in caught:
         if issubclass(w.category, RunWarning):
             print(f"seat-env: warning: {one_line(str(w.message))}", file=sys.stderr)
 

@@ -186,6 +186,7 @@ def test_bad_env_settings():
 
 
 def test_import_is_light():
-    code = "import sys, seat_env; print(int('torch' in sys.modules), int('numba' in sys.modules))"
+    code = ("import sys, seat_env; print(int('torch' in sys.modules), int('numba' in sys.modules), "
+            "int('ray' in sys.modules))")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert res.stdout.split() == ["0", "0"], res.stdout + res.stderr
+    assert res.stdout.split() == ["0", "0", "0"], res.stdout + res.stderr

@@ -1,0 +1,189 @@
+"""``seat-env sweep CONFIG.yaml``: start or resume a Ray Tune run of ``seat-env train`` trials.
+
+``DIR`` (``--out``) holds ``sweep.json`` (the checked config), ``front.json`` (the
+classical front on the validation seeds), ``tune/`` (Tune's experiment: one
+folder per trial with TensorBoard events, its ``train-N/`` runs and checkpoints)
+and, at the end, ``results.csv``, ``results.json``, ``best.zip`` and ``best.md``.
+Tune's ``FailureConfig`` retries a trial whose worker died from its last
+checkpoint; ``--resume`` restores the experiment (``Tuner.restore``) and runs
+only the trials that had not finished.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+from ..atomic import check_target, write_json
+from ..errors import InputError
+
+MISSING_RAY = 'seat-env sweep needs Ray Tune: pip install -c constraints.txt "seat-env[sweep]"'
+EXPERIMENT = "tune"
+DEFAULT_ROOT = Path("runs") / "sweeps"
+
+
+def require_ray() -> None:
+    try:
+        import ray  # noqa: F401
+        from ray import tune  # noqa: F401
+    except ImportError:
+        raise InputError(MISSING_RAY) from None
+
+
+def _space(spec: dict, tune) -> dict[str, Any]:
+    def dist(entry):
+        kind, args = next(iter(entry.items()))
+        return {"grid": lambda: tune.grid_search(list(args)), "choice": lambda: tune.choice(list(args)),
+                "uniform": lambda: tune.uniform(*args), "loguniform": lambda: tune.loguniform(*args),
+                "randint": lambda: tune.randint(int(args[0]), int(args[1]))}[kind]()
+
+    seeds = list(range(spec["first_seed"], spec["first_seed"] + spec["trials"]))
+    return {"seed": tune.grid_search(seeds), "set": {k: dist(e) for k, e in spec["space"].items()}}
+
+
+def _scheduler(spec: dict):
+    if not spec["scheduler"]:
+        return None
+    from ray.tune.schedulers import ASHAScheduler
+
+    a = spec["scheduler"]["asha"] or {}
+    return ASHAScheduler(time_attr="timesteps", max_t=int(spec["total_timesteps"]),
+                         grace_period=int(a.get("grace_steps", spec["eval_every"])),
+                         reduction_factor=float(a.get("reduction_factor", 3)))
+
+
+def _trainable(spec: dict, front: dict, experiment_dir: Path):
+    from ray import tune
+
+    from .trainable import run_trial
+
+    return tune.with_resources(tune.with_parameters(run_trial, spec=spec, front=front,
+                                                    experiment_dir=str(experiment_dir)),
+                               {"cpu": spec["cpus_per_trial"]})
+
+
+def _prepare(out: Path, spec: dict, resume: bool, progress: bool) -> dict:
+    """Check ``out`` against ``--resume``, write ``sweep.json`` and ``front.json`` on a
+    fresh start; returns the validation front."""
+    from .validation import validation_front
+
+    saved = out / "sweep.json"
+    if resume:
+        if not saved.is_file():
+            raise InputError(f"{out}: no sweep to resume (no sweep.json; run without --resume)")
+        before = json.loads(saved.read_text())["spec"]
+        if before != json.loads(json.dumps(spec)):
+            diff = sorted(k for k in set(before) | set(spec) if before.get(k) != spec.get(k))
+            raise InputError(f"{out}: --resume with a config that differs from the sweep's ({', '.join(diff)})")
+        return json.loads((out / "front.json").read_text())
+    if out.exists() and any(out.iterdir()):
+        what = "holds a sweep (add --resume to continue it)" if saved.is_file() else "exists and is not empty"
+        raise InputError(f"{out}: --out {what}; choose another --out")
+    if progress:
+        print(f"classical front on validation seeds {spec['validation']['seeds']} ...", file=sys.stderr, flush=True)
+    front = validation_front(spec["validation"])
+    write_json(out / "front.json", front)
+    write_json(saved, {"spec": spec})
+    return front
+
+
+def run_sweep(config: str, trials: int | None = None, total_timesteps: int | None = None,
+              address: str | None = None, num_cpus: int | None = None, out: str | None = None,
+              resume: bool = False, progress: bool = True, command: str = "") -> tuple[dict, bool]:
+    """Run (or resume) the sweep; returns the ``results.json`` record and whether
+    every trial ended (False after an interruption)."""
+    require_ray()
+    from .spec import check_against_training, load_spec
+
+    spec = load_spec(config, trials, total_timesteps)
+    check_against_training(spec)
+    if address and num_cpus is not None:
+        raise InputError("--num-cpus applies to a local Ray only (a cluster at --address brings its own)")
+    if num_cpus is not None and num_cpus < spec["cpus_per_trial"]:
+        raise InputError(f"--num-cpus {num_cpus} is fewer than cpus_per_trial {spec['cpus_per_trial']}")
+    out_dir = Path(out) if out else DEFAULT_ROOT / spec["name"]
+    check_target(out_dir, "--out", folder=True)
+    out_dir = out_dir.resolve()
+    front = _prepare(out_dir, spec, resume, progress)
+
+    import ray
+    from ray import tune
+    from ray.tune.search.basic_variant import BasicVariantGenerator
+
+    from .results import format_summary, rows_from_grid, write_outputs
+
+    init = dict(include_dashboard=False, log_to_driver=progress, logging_level="ERROR")
+    if address:
+        ray.init(address=address, **init)
+    else:
+        ray.init(num_cpus=num_cpus, **init)
+    try:
+        path = str(out_dir / EXPERIMENT)
+        trainable = _trainable(spec, front, out_dir / EXPERIMENT)
+        if resume and tune.Tuner.can_restore(path):
+            tuner = tune.Tuner.restore(path, trainable=trainable, resume_unfinished=True, resume_errored=True)
+        else:
+            tuner = tune.Tuner(
+                trainable, param_space=_space(spec, tune),
+                tune_config=tune.TuneConfig(metric=spec["metric"], mode="max", num_samples=spec["samples"],
+                                            scheduler=_scheduler(spec), reuse_actors=False,
+                                            search_alg=BasicVariantGenerator(constant_grid_search=True,
+                                                                             random_state=spec["first_seed"])),
+                run_config=tune.RunConfig(name=EXPERIMENT, storage_path=str(out_dir), verbose=1 if progress else 0,
+                                          failure_config=tune.FailureConfig(max_failures=spec["max_failures"]),
+                                          checkpoint_config=tune.CheckpointConfig(num_to_keep=2)))
+        grid = tuner.fit()
+        rows = rows_from_grid(grid)
+        record = write_outputs(out_dir, rows, spec, front, command)
+        ended = grid.num_terminated + grid.num_errors == len(grid)
+    finally:
+        ray.shutdown()
+    record["summary_table"] = format_summary(record["summary"], front)
+    record["out"] = str(out_dir)
+    return record, ended
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("sweep", help="seed / hyper-parameter sweeps of train on Ray Tune",
+                       description="Train many trials of configs/sweep/CONFIG.yaml on Ray Tune (a local Ray, or a "
+                                   "cluster at --address), each scored against the classical front on the "
+                                   "validation seeds; writes DIR/results.csv, results.json, best.zip, best.md.")
+    p.add_argument("config", metavar="CONFIG.yaml", help="a sweep config (path, or a name in configs/sweep)")
+    p.add_argument("--trials", type=_positive_int, help="trials (seeds) per setting, overriding the config")
+    p.add_argument("--total-timesteps", type=_positive_int, help="timesteps per trial, overriding the config")
+    p.add_argument("--address", help="a running Ray cluster (e.g. auto, or ray://HEAD:10001); default: a local Ray")
+    p.add_argument("--num-cpus", type=_positive_int, help="CPUs of the local Ray (default: all)")
+    p.add_argument("--out", metavar="DIR", help="output folder (default runs/sweeps/<config name>)")
+    p.add_argument("--resume", action="store_true", help="continue the sweep in --out: only unfinished trials run")
+    p.add_argument("--quiet", action="store_true", help="no Tune progress output")
+    p.set_defaults(func=cmd_sweep)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return v
+
+
+def cmd_sweep(a: argparse.Namespace) -> int:
+    argv: Sequence[str] = sys.argv[1:] if sys.argv and sys.argv[0].endswith("seat-env") else []
+    command = "seat-env " + " ".join(shlex.quote(x) for x in argv) if argv else f"seat-env sweep {a.config}"
+    record, ended = run_sweep(a.config, a.trials, a.total_timesteps, a.address, a.num_cpus, a.out, a.resume,
+                              progress=not a.quiet, command=command)
+    print(record["summary_table"])
+    done = sum(r["status"] == "done" for r in record["trials"])
+    print(f"{done} of {len(record['trials'])} trials done; wrote {record['out']}/results.csv, results.json"
+          + (", best.zip, best.md" if record["best"] else "") + f"; TensorBoard: tensorboard --logdir {record['out']}")
+    if not ended:
+        print(f"seat-env: interrupted; continue with: seat-env sweep {a.config} --out {record['out']} --resume",
+              file=sys.stderr)
+        return 130
+    return 0
