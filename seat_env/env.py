@@ -19,7 +19,8 @@ from . import metrics
 from .errors import InputError
 from .excitation import PAPER_BAND_HZ, Excitation, white_noise
 from .filters import highpass_pole
-from .params import PlantParams, load_params
+from .memory import check_memory
+from .params import PlantParams, check_effect_ranges, load_params
 from .plant import kernel as K
 from .plant.effects import apply_effects
 from .randomize import Randomization
@@ -54,6 +55,25 @@ def _as_range(value: Range, name: str) -> tuple[float, float]:
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo <= hi):
         raise InputError(f"{name} must satisfy 0 <= low <= high, got {value!r}")
     return lo, hi
+
+
+def _option_number(options: Mapping, key: str) -> float:
+    value = options[key]
+    try:
+        if isinstance(value, (bool, str, bytes)):
+            raise TypeError
+        return float(value)
+    except (TypeError, ValueError):
+        shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
+        raise InputError(f"reset: option {key!r} must be a number, got {shown}") from None
+
+
+def _option_seed(options: Mapping) -> int:
+    value = options["excitation_seed"]
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= value < 2 ** 63:
+        shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
+        raise InputError(f"reset: option 'excitation_seed' must be a whole number >= 0, got {shown}")
+    return int(value)
 
 
 class SeatSuspensionEnv(gym.Env):
@@ -106,6 +126,8 @@ class SeatSuspensionEnv(gym.Env):
                                              ``{key: distribution}`` (:mod:`seat_env.randomize`);
                                              the draws are in ``info["randomized"]`` at reset
     render_mode       ``None``               ``"rgb_array"`` draws the last seconds
+    allow_out_of_range ``False``             accept effect values outside the catalogue's
+                                             documented ranges (refused otherwise)
     ================  =====================  =================================================
 
     ``reset(options=...)`` accepts ``load_kg``, ``rms_ms2`` (fix them for the
@@ -122,9 +144,11 @@ class SeatSuspensionEnv(gym.Env):
                  internal_hz: float = INTERNAL_HZ, stop_penalty: float = 0.5,
                  stroke_penalty: float = 0.0, x_soft: float | None = None,
                  normalize_wd: bool = False, f_hp: float = F_HP_DEFAULT, reward_fn: Callable | None = None,
-                 randomize: Mapping | None = None, record: bool = False, render_mode: str | None = None):
-        params = plant if isinstance(plant, PlantParams) else load_params(plant)
+                 randomize: Mapping | None = None, record: bool = False, render_mode: str | None = None,
+                 allow_out_of_range: bool = False):
+        params = plant if isinstance(plant, PlantParams) else load_params(plant, allow_out_of_range)
         self.params: PlantParams = apply_effects(params, effects)
+        check_effect_ranges(self.params, "SeatSuspension-v0", allow_out_of_range)
         self.randomization = Randomization(randomize, params, effects)
         self.episode_params = self.params
         self.load_range = _as_range(load_kg, "load_kg")
@@ -152,6 +176,9 @@ class SeatSuspensionEnv(gym.Env):
         self.Ts = 1.0 / self.sample_hz
         self.n_sub = substeps(self.sample_hz, internal_hz)
         self.n_samples = int(round(self.episode_s * self.sample_hz)) + 1
+        check_memory(self.n_samples * 8.0 * (4 + (NREC if record else 0)),
+                     f"SeatSuspension-v0: episode_s {self.episode_s:g} s at sample_hz {self.sample_hz:g} Hz",
+                     "shorten episode_s or lower sample_hz")
         self.f_hp = float(f_hp)
         self.reward_fn = reward_fn if reward_fn is not None else WdReward(stop_penalty, stroke_penalty)
         self.normalize_wd = bool(normalize_wd)
@@ -188,7 +215,7 @@ class SeatSuspensionEnv(gym.Env):
         self.load_kg = self.load_range[0]
         self.rms_ms2 = self.rms_range[0]
         self._x_max = self._x_min = 0.0
-        self._steps_left = 0
+        self._steps_left = -1  # never reset
         self.record = bool(record)
         self._rec = np.zeros((0, NREC))
 
@@ -201,10 +228,10 @@ class SeatSuspensionEnv(gym.Env):
         if unknown:
             raise InputError(f"reset: unknown option {unknown[0]!r} (known: {', '.join(_RESET_OPTIONS)})")
         lo, hi = self.load_range
-        load = float(options["load_kg"]) if "load_kg" in options else float(rng.uniform(lo, hi))
+        load = _option_number(options, "load_kg") if "load_kg" in options else float(rng.uniform(lo, hi))
         lo, hi = self.rms_range
-        rms = float(options["rms_ms2"]) if "rms_ms2" in options else float(rng.uniform(lo, hi))
-        exc_seed = int(options.get("excitation_seed", rng.integers(2 ** 63 - 1)))
+        rms = _option_number(options, "rms_ms2") if "rms_ms2" in options else float(rng.uniform(lo, hi))
+        exc_seed = _option_seed(options) if "excitation_seed" in options else int(rng.integers(2 ** 63 - 1))
         if not (math.isfinite(load) and load >= 0.0):
             raise InputError(f"reset: load_kg must be a non-negative number, got {options.get('load_kg')!r}")
         if not (math.isfinite(rms) and rms > 0.0):
@@ -226,7 +253,11 @@ class SeatSuspensionEnv(gym.Env):
         """Multiplier of the reward's Wd term for an episode with this excitation."""
         if not self.normalize_wd:
             return 1.0
-        return 1.0 / metrics.weighted_rms(a_base, self.sample_hz) ** 2
+        rms = metrics.weighted_rms(a_base, self.sample_hz)
+        if not rms > 0.0:
+            raise InputError("reset: normalize_wd divides by the Wd-weighted RMS of a_base, which is zero "
+                             "(a_base all zero?)")
+        return 1.0 / rms ** 2
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
@@ -262,7 +293,8 @@ class SeatSuspensionEnv(gym.Env):
         if u != u:
             raise ValueError("SeatSuspension-v0.step: action is NaN (a voltage in V was expected)")
         if self._steps_left <= 0:
-            raise RuntimeError("SeatSuspension-v0.step called after the episode ended; call reset()")
+            when = "before the first reset()" if self._steps_left < 0 else "after the episode ended; call reset()"
+            raise RuntimeError(f"SeatSuspension-v0.step called {when}")
         clipped = not (self._u_lo <= u <= self._u_hi)
         if self.record:
             env_step_record(self._W, self._a_base, self._out, u, self._rec)
@@ -277,8 +309,9 @@ class SeatSuspensionEnv(gym.Env):
             self._x_min = st[ST_X_MIN]
         truncated = self._steps_left <= 0
         if not math.isfinite(reward):
-            raise RuntimeError(f"SeatSuspension-v0: the plant left finite values at t = "
-                               f"{(self._W[W_K]) * self.Ts:.3f} s (parameters {self.params})")
+            raise RuntimeError(f"SeatSuspension-v0: the plant's state became non-finite at t = "
+                               f"{(self._W[W_K]) * self.Ts:.3f} s (load {self.load_kg:g} kg): the plant's "
+                               "parameters or effects make it unstable")
         if self._history:
             self._history.append(self._out.copy())
         info = {"reward_wd": r_wd, "reward_stop": r_stop, "u_applied": st[ST_U], "u_clipped": clipped,
