@@ -16,7 +16,7 @@ import pytest
 from seat_env import metrics
 from seat_env.diagnosis import fit, gap, noise, run_diagnosis, where
 from seat_env.diagnosis.cli import add_parser, cmd_diagnose, main
-from seat_env.diagnosis.core import self_split
+from seat_env.diagnosis.runs_study import self_split
 from seat_env.diagnosis.summary import read_table
 from seat_env.errors import InputError
 from seat_env.excitation import white_noise
@@ -187,7 +187,7 @@ def test_schema_and_outputs(params, tmp_path):
                         effects=["control_delay", "free_play"], workers=1)
     doc = json.loads(out.read_text())
     assert doc == json.loads(json.dumps(res))
-    assert doc["schema"] == "seat-env/diagnosis/1"
+    assert doc["schema"] == "seat-env/diagnosis/2"
     w = doc["where"]
     assert set(w) >= {"band_hz", "runs", "controller", "time_s", "summary"}
     assert len(w["band_hz"]) == 2 and w["band_hz"][0] <= w["band_hz"][1]
@@ -200,7 +200,10 @@ def test_schema_and_outputs(params, tmp_path):
     v = doc["verdict"]
     assert set(v) >= {"effect", "gap_before_db", "gap_after_db", "shrink"}
     assert v["effect"] == "none"                             # the data are nominal
-    assert v["shrink"] == pytest.approx(1 - v["gap_after_db"] / v["gap_before_db"], abs=1e-3)
+    assert v["components"] == [] and v["explained"] == "none" and v["residual_above_noise_db"] == 0.0
+    assert v["shrink"] == 0.0 and v["shrink_tfe"] == 0.0 and v["shrink_s_tx"] == 0.0
+    assert v["gap_after_db"] == v["gap_before_db"]
+    assert {c["kind"] for c in doc["candidates"]} == {"effect", "calibration"}
     assert doc["holdout_method"].startswith("split")
     assert len(doc["holdout"]) == len(doc["holdout_runs"]) >= 1
     for h in doc["holdout"]:
@@ -378,7 +381,8 @@ def test_leave_one_run_out(params, tmp_path):
     for r in runs:
         r.a_seat = r.a_seat + rng.normal(0, 0.05, r.a_seat.size)
     d = _write(runs, tmp_path / "runs")
-    res = run_diagnosis(d, progress=False, budget=TINY, effects=["control_delay"], self_holdout="loro", workers=1)
+    res = run_diagnosis(d, progress=False, budget=TINY, effects=["control_delay"], calibrations=["x_stop"],
+                       self_holdout="loro", workers=1)
     assert res["holdout_method"].startswith("leave-one-run-out")
     assert sorted(res["holdout_runs"]) == ["r0", "r1", "r2"]
     assert len(res["candidates"][0]["fold_params"]) == 3
@@ -391,9 +395,9 @@ def test_table_path_end_to_end(tmp_path):
     t.write_text("load_kg,controller,rms_ms2,tfe,s_tx_mm\n55,skyhook,1.02,1.018,14.8\n55,skyhook,1.36,1.016,21.5\n")
     out = tmp_path / "t.json"
     res = run_diagnosis(t, json_out=out, report_dir=tmp_path / "rep", progress=False, budget=TINY,
-                        effects=["control_delay"], workers=1)
+                        effects=["control_delay"], calibrations=[], workers=1)
     doc = json.loads(out.read_text())
-    assert doc["schema"] == "seat-env/diagnosis/1" and doc["input"]["kind"] == "table"
+    assert doc["schema"] == "seat-env/diagnosis/2" and doc["input"]["kind"] == "table"
     w = doc["where"]
     assert w["band_hz"] is None and w["time_s"] is None and len(w["rms_ms2"]) == 2
     assert w["controller"] in ("constant", "skyhook", "all") and w["summary"]
@@ -402,7 +406,8 @@ def test_table_path_end_to_end(tmp_path):
     for h in doc["holdout"]:
         assert set(h["measured"]) == set(h["nominal"]) == set(h["augmented"]) == {"tfe", "s_tx_mm"}
     v = doc["verdict"]
-    assert v["effect"] in ("none", "control_delay") and set(v["by_criterion"]) == {"tfe", "s_tx"}
+    assert v["effect"] in ("none", "control_delay")
+    assert [c["name"] for c in v["components"]] == ([] if v["effect"] == "none" else ["control_delay"])
     assert doc["gap"]["gap_db"] > 0 and doc["noise"]["fit_rows_db"] > 0
     assert (tmp_path / "rep" / "criteria.png").is_file() and (tmp_path / "rep" / "report.md").is_file()
     assert res["candidates"][0]["effect"] == "control_delay"

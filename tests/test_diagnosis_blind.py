@@ -29,6 +29,15 @@ diagnosis-results.md; e.g. delays of a few ms and stiction with a Stribeck
 velocity well below the guides' ``v_friction``: the kernel multiplies the
 Stribeck term by ``tanh(v / v_friction)``).
 
+Compound cases (:data:`COMPOUND`): two effects at once, or an effect with a
+wrong nominal value, each part drawn as above and each required to show on its
+own (its own noise-free gap, the other parts present, at least
+:data:`MIN_EFFECT_DB`); the tool must list every part among its components.
+Form-mismatch cases: data made with physics that no template has (a pure
+backlash with a rubber contact; a driver that lags the command through a
+first-order filter instead of a transport delay): the right cause must come
+first and the held-out gap and TFE error must halve.
+
 The file ends with the paper's Table 2 as a summary-level case (verdict
 ``none`` expected; the standard table budget, about 1.5 min on 2 cores) and
 Table 3, both marked slow (``make test-slow``, about 4 min together) to keep
@@ -83,6 +92,12 @@ MAX_DRAWS = 50
 CASE_SEEDS = {"human_body": 91001, "control_delay": 91002, "stiction": 91003, "free_play": 91004,
               "mount_compliance": 91005, "none": 91006, "two_mass": 91007}
 UPPER_EFFECTS = ("control_delay", "stiction", "free_play", "mount_compliance")
+#: Compound cases: effects (drawn as in the single cases) and nominal values off by a factor.
+COMPOUND = {"body_and_delay": ("human_body", "control_delay"), "free_play_and_stiction": ("free_play", "stiction"),
+            "body_and_wide_stops": ("human_body", "x_stop"), "stiff_spring": ("k_spring",)}
+CALIBRATION_DRAWS = {"x_stop": (1.2, 1.5), "k_spring": (2.0, 3.5)}
+CASE_SEEDS.update({"body_and_delay": 91011, "free_play_and_stiction": 91012, "body_and_wide_stops": 91013,
+                   "stiff_spring": 91014, "backlash_soft_contact": 91021, "driver_lag": 91022})
 
 
 def draw(effect: str, rng: np.random.Generator) -> dict[str, float]:
@@ -137,37 +152,89 @@ def band_index(centre: float) -> int:
     return int(np.argmin([abs(c - centre) for c in gap.NOMINAL]))
 
 
-def blind_case(case: str, tmp_path: Path):
+def draw_truth(case: str, rng: np.random.Generator, nominal):
+    """The withheld truth of a case: (plant, its values, a transform of the runs or None, and for
+    a compound case the plants that lack one of its parts)."""
+    if case == "none":
+        return nominal, {}, None, []
+    if case == "two_mass":
+        values = {"body_mass_ratio": rng.uniform(0.25, 0.45), "body_f_hz": rng.uniform(1.0, 3.0),
+                  "body_zeta": rng.uniform(0.2, 0.5), "body2_mass_ratio": rng.uniform(0.1, 0.3),
+                  "body2_f_hz": rng.uniform(4.0, 8.0), "body2_zeta": rng.uniform(0.2, 0.5)}
+        return nominal.replace(**values), values, None, []
+    if case in COMPOUND:
+        values, effects, cal = {}, {}, {}
+        for part in COMPOUND[case]:
+            if part in EFFECTS:
+                effects[part] = draw(part, rng)
+                values.update(effects[part])
+            else:
+                lo, hi = CALIBRATION_DRAWS[part]
+                cal[part] = float(getattr(nominal, part) * rng.uniform(lo, hi))
+                values.update(cal)
+        lacking = [apply_effects(nominal.replace(**{k: v for k, v in cal.items() if k != part}),
+                                 {e: v for e, v in effects.items() if e != part}) for part in COMPOUND[case]]
+        return apply_effects(nominal.replace(**cal), effects), values, None, lacking
+    if case == "backlash_soft_contact":
+        # free play whose physics is not the template's: the piston stays where the last contact
+        # left it (pure backlash) and the contact is a rubber stop, not a stiff joint
+        values = {"free_play_m": float(np.exp(rng.uniform(np.log(1e-3), np.log(4e-3)))), "free_play_hold": 1.0,
+                  "k_mount": float(np.exp(rng.uniform(np.log(3e4), np.log(1.5e5)))), "c_mount": 0.0}
+        return nominal.replace(**values), values, None, []
+    if case == "driver_lag":
+        # the driver answers the command through a first-order lag, not a transport delay
+        tau = float(rng.uniform(0.02, 0.06))
+        return nominal, {"driver_tau_s": tau}, lambda runs: lagged(runs, nominal, tau), []
+    values = draw(case, rng)
+    return apply_effects(nominal, {case: values}), values, None, []
+
+
+def lagged(runs: dict, plant, tau: float) -> dict:
+    """The runs as a stand whose driver lags the recorded command by a first-order filter."""
+    from scipy.signal import lfilter
+
+    out = {}
+    for sub, lst in runs.items():
+        out[sub] = []
+        for run in lst:
+            a = math.exp(-1.0 / (tau * run.fs))
+            u_applied = lfilter([1.0 - a], [1.0, -a], run.u, zi=[a * run.u[0]])[0]
+            rec = replay_arrays(plant, run.load_kg, run.a_base, u_applied, run.fs)
+            run.a_seat, run.x_rel = rec[:, 0].copy(), rec[:, 1].copy()
+            out[sub].append(run)
+    return out
+
+
+def blind_case(case: str, tmp_path: Path, max_components: int = 3):
     rng = np.random.default_rng(CASE_SEEDS[case])
     nominal = load_params("paper")
     fs = float(rng.choice([500.0, 1000.0]))
     for n_draw in range(1, MAX_DRAWS + 1):
-        if case == "none":
-            truth, values = nominal, {}
-        elif case == "two_mass":
-            values = {"body_mass_ratio": rng.uniform(0.25, 0.45), "body_f_hz": rng.uniform(1.0, 3.0),
-                      "body_zeta": rng.uniform(0.2, 0.5), "body2_mass_ratio": rng.uniform(0.1, 0.3),
-                      "body2_f_hz": rng.uniform(4.0, 8.0), "body2_zeta": rng.uniform(0.2, 0.5)}
-            truth = nominal.replace(**values)
-        else:
-            values = draw(case, rng)
-            truth = apply_effects(nominal, {case: values})
+        truth, values, transform, lacking = draw_truth(case, rng, nominal)
         runs = clean_runs(truth, rng, fs)
+        if transform is not None:
+            runs = transform(runs)
         prof, effect_db = effect_profile(nominal, runs["fit"])
-        if case == "none" or effect_db >= MIN_EFFECT_DB:
+        # in a compound case every part must show on its own, the others present
+        parts_db = [effect_profile(p, runs["fit"])[1] for p in lacking]
+        if case == "none" or min([effect_db] + parts_db) >= MIN_EFFECT_DB:
             break
     else:  # pragma: no cover
         pytest.fail(f"{case}: no detectable draw in {MAX_DRAWS}")
     fit_dir, hold_dir = write_noisy(runs, tmp_path, rng)
     t0 = time.perf_counter()
-    result = run_diagnosis(fit_dir, plant="paper", holdout=hold_dir, progress=False, budget=fit.QUICK)
+    result = run_diagnosis(fit_dir, plant="paper", holdout=hold_dir, progress=False, budget=fit.QUICK,
+                           max_components=max_components)
     elapsed = time.perf_counter() - t0
+    v = result["verdict"]
     info = (f"{case} truth {values} (draw {n_draw}, effect {effect_db:.3f} dB) fs {fs:g}: verdict "
-            f"{result['verdict']['effect']} {result['verdict']['gap_before_db']} -> "
-            f"{result['verdict']['best_candidate']['gap_after_db']} dB (shrink "
-            f"{result['verdict']['best_candidate']['shrink']}), where {result['where']['band_hz']} Hz "
-            f"{result['where']['controller']}, candidates "
-            f"{[(c['effect'], c['holdout_gap_db']) for c in result['candidates']]}, {elapsed:.1f} s")
+            f"{[(c['name'], c['form'], c['params'], c['holdout_gap_db']) for c in v['components']]} "
+            f"{v['gap_before_db']} -> {v['gap_after_db']} dB (shrink {v['shrink']}, TFE {v['shrink_tfe']}, "
+            f"s_tx {v['shrink_s_tx']}, {v['explained']}, floor {v['noise_floor_db']}, criteria "
+            f"{v['criteria']}), where "
+            f"{result['where']['band_hz']} Hz {result['where']['controller']}, singles "
+            f"{[(c['effect'], c['holdout_gap_db'], c['holdout_criteria_gap_db']) for c in result['candidates'][:5]]}, "
+            f"{elapsed:.1f} s")
     print(info)
     return result, prof, values, info
 
@@ -213,6 +280,34 @@ def test_two_mass_body_is_named_by_one_mass_candidate(tmp_path):
     assert v["effect"] == "human_body", info
     assert v["shrink"] >= 0.5, info
     check_where(result, "two_mass", values, prof, info)
+
+
+def _names(v) -> set:
+    return {c["name"] for c in v["components"]}
+
+
+@pytest.mark.parametrize("case", list(COMPOUND))
+def test_compound_causes(case, tmp_path):
+    """Two causes at once, or a wrong nominal value: every cause is among the components, the
+    held-out gap and the held-out TFE error shrink by at least half."""
+    result, _, values, info = blind_case(case, tmp_path)
+    v = result["verdict"]
+    assert set(COMPOUND[case]) <= _names(v), info
+    assert len(v["components"]) <= 3
+    assert v["shrink"] >= 0.5 and v["shrink_tfe"] >= 0.5, info
+    kinds = {c["name"]: c["kind"] for c in v["components"]}
+    for part in COMPOUND[case]:
+        assert kinds[part] == ("effect" if part in EFFECTS else "calibration"), info
+
+
+@pytest.mark.parametrize("case,named", [("backlash_soft_contact", "free_play"), ("driver_lag", "control_delay")])
+def test_form_mismatch(case, named, tmp_path):
+    """Data made with physics that is not the candidate's template: the right cause is named
+    first, and the held-out gap and TFE error shrink by at least half."""
+    result, _, values, info = blind_case(case, tmp_path)
+    v = result["verdict"]
+    assert v["effect"] == named, info
+    assert v["shrink"] >= 0.5 and v["shrink_tfe"] >= 0.5, info
 
 
 # ------------------------------------------------------------------ the paper's tables (summary level)

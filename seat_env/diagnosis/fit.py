@@ -1,12 +1,15 @@
-"""Fitting a candidate effect's few parameters to measured runs.
+"""Fitting a model's few parameters to measured runs (or criteria tables).
 
-The augmented plant is the nominal plant with one effect of
-:mod:`seat_env.plant.effects` switched on; only the effect's ``fit_keys``
-move, inside the catalogue's ranges (other keys of the effect keep their
-typical value, the nominal parameters stay fixed). The cost is the
-least-squares vector of per-bin dB errors of the transmissibility
-(:func:`seat_env.diagnosis.gap.residuals`: every band of every run weighs the
-same), the model simulated by the same kernel.
+A model is a tuple of candidates (:mod:`.candidates`): effects of
+:mod:`seat_env.plant.effects` switched on and nominal values refitted; only
+their keys move, inside their ranges, all of them together. The cost for
+measured runs (:class:`RunsProblem`) is the least-squares vector of per-bin
+dB errors of the transmissibility (:func:`seat_env.diagnosis.gap.residuals`:
+every band of every run weighs the same) and, beside it, the dB errors of
+each run's TFE and s_tx (:mod:`.criteria`) weighted so that a run's two
+criteria weigh as much as its bands together (each part's sum of squares is
+a mean square in dB): a wrong stop position shows in the stroke far more
+than in any band. The model is simulated by the same kernel.
 
 Search (the cost is not convex: the delay's phase wraps, free play and
 stiction switch regimes): parameters are mapped to the unit box (log scale for
@@ -43,8 +46,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from ..params import PlantParams
-from ..plant.effects import EFFECTS, apply_effects
-from . import gap
+from . import candidates, criteria, gap
 
 #: Fixed seed of the start design (the tool's own; it never sees a data seed).
 DESIGN_SEED = 20170377
@@ -55,7 +57,8 @@ BAD_DB = 60.0
 @dataclass(frozen=True)
 class Budget:
     """Evaluations per candidate: ``n_init(n)`` start points, ``n_starts``
-    local searches of at most ``ls_evals(n)`` evaluations each."""
+    local searches of at most ``ls_evals(n)`` evaluations each (none: a
+    screening of the start design, without uncertainty)."""
 
     init_per_param: int = 10
     init_min: int = 12
@@ -82,61 +85,7 @@ STANDARD = Budget()
 QUICK = Budget(init_per_param=6, init_min=8, n_starts=2, ls_per_param=6, name="quick")
 
 
-# ------------------------------------------------------------------ parameter mapping
-
-@dataclass(frozen=True)
-class Space:
-    effect: str
-    keys: tuple
-    lo: np.ndarray
-    hi: np.ndarray
-    log: np.ndarray
-
-    @classmethod
-    def of(cls, effect: str) -> "Space":
-        eff = EFFECTS[effect]
-        keys = tuple(eff.fit_keys)
-        b = np.array(eff.bounds(keys), dtype=float)
-        lo, hi = b[:, 0], b[:, 1]
-        log = (lo > 0) & (hi / np.where(lo > 0, lo, 1.0) >= 10.0)
-        return cls(effect, keys, lo, hi, log)
-
-    @property
-    def n(self) -> int:
-        return len(self.keys)
-
-    def phys(self, x: np.ndarray) -> np.ndarray:
-        x = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
-        out = self.lo + x * (self.hi - self.lo)
-        for j in range(self.n):
-            if self.log[j]:
-                out[j] = self.lo[j] * (self.hi[j] / self.lo[j]) ** x[j]
-        return out
-
-    def dphys(self, x: np.ndarray) -> np.ndarray:
-        """d(physical)/d(unit) at ``x``."""
-        p = self.phys(x)
-        out = self.hi - self.lo
-        for j in range(self.n):
-            if self.log[j]:
-                out[j] = p[j] * math.log(self.hi[j] / self.lo[j])
-        return out
-
-    def unit(self, values: dict) -> np.ndarray:
-        out = np.empty(self.n)
-        for j, k in enumerate(self.keys):
-            v = float(values[k])
-            if self.log[j]:
-                out[j] = math.log(v / self.lo[j]) / math.log(self.hi[j] / self.lo[j])
-            else:
-                out[j] = (v - self.lo[j]) / (self.hi[j] - self.lo[j])
-        return np.clip(out, 0.0, 1.0)
-
-    def values(self, x: np.ndarray) -> dict[str, float]:
-        return {k: float(v) for k, v in zip(self.keys, self.phys(x))}
-
-    def params(self, nominal: PlantParams, x: np.ndarray) -> PlantParams:
-        return apply_effects(nominal, {self.effect: self.values(x)})
+Space = candidates.Space
 
 
 # ------------------------------------------------------------------ objective
@@ -146,13 +95,15 @@ class BudgetSpent(Exception):
 
 
 class RunsProblem:
-    """Measured runs: the residual is the per-bin dB error of the transmissibility."""
+    """Measured runs: the residual is the per-bin dB error of the transmissibility
+    and the dB errors of the criteria (``criteria_weight`` scales the latter)."""
 
-    def __init__(self, rds: Sequence[gap.RunData]):
+    def __init__(self, rds: Sequence[gap.RunData], criteria_weight: float = 1.0):
         self.rds = list(rds)
+        self.criteria_weight = float(criteria_weight)
 
     def residual(self, params: PlantParams) -> np.ndarray:
-        return residual_vector(params, self.rds)
+        return residual_vector(params, self.rds, self.criteria_weight)
 
 
 class Objective:
@@ -189,16 +140,25 @@ class Objective:
         return float(r @ r)
 
 
-def residual_vector(params: PlantParams, rds: Sequence[gap.RunData]) -> np.ndarray:
-    a = gap.replay_many(params, rds)
+def residual_vector(params: PlantParams, rds: Sequence[gap.RunData], criteria_weight: float = 1.0) -> np.ndarray:
+    from ..plant import kernel as K
+
+    recs = gap.replay_records([params] * len(rds), list(rds))
     parts = []
-    for rd, a_seat in zip(rds, a):
+    scale = 1.0 / math.sqrt(len(rds))
+    for rd, rec in zip(rds, recs):
+        a_seat = rec[:, K.R_A_SEAT]
         if not np.all(np.isfinite(a_seat)):
             db = np.full(rd.f.size, BAD_DB)
+            ce = np.full(2, BAD_DB)
         else:
             db = rd.db_error(a_seat)
             db = np.where(np.isfinite(db), db, BAD_DB)
-        parts.append(gap.residuals(rd, db) / math.sqrt(len(rds)))
+            ce = criteria.model(rd.crit, a_seat, rec[:, K.R_X], with_floor=False).err_db
+            ce = np.where(np.isfinite(ce), ce, BAD_DB)
+        parts.append(gap.residuals(rd, db) * scale)
+        if criteria_weight > 0.0:
+            parts.append(ce * (criteria_weight * scale / math.sqrt(2.0)))
     return np.concatenate(parts)
 
 
@@ -210,17 +170,18 @@ def start_design(n: int, count: int) -> np.ndarray:
     return qmc.LatinHypercube(d=n, seed=DESIGN_SEED + n).random(count)
 
 
-def fit_effect(effect: str, nominal: PlantParams, problem, budget: Budget = STANDARD,
-               tick: Callable[[int], None] | None = None, starts: Sequence[dict] | None = None) -> dict[str, Any]:
-    """Fit one effect on ``problem`` (a :class:`RunsProblem`, a list of
+def fit_model(model, nominal: PlantParams, problem, budget: Budget = STANDARD,
+              tick: Callable[[int], None] | None = None, starts: Sequence[dict] | None = None) -> dict[str, Any]:
+    """Fit a model (a candidate, a tuple of candidates, or an effect's name) on
+    ``problem`` (a :class:`RunsProblem`, a list of
     :class:`~seat_env.diagnosis.gap.RunData`, or any object with
     ``residual(params)``); returns its parameters, cost, uncertainty and effort.
-    ``starts`` (effect parameter mappings) replace the start design."""
+    ``starts`` (parameter mappings of the whole model) replace the start design."""
     from scipy.optimize import least_squares
 
     if isinstance(problem, (list, tuple)):
         problem = RunsProblem(problem)
-    space = Space.of(effect)
+    space = Space.of(model)
     n = space.n
     cap = budget.total(n) + n + 1 + (len(starts) if starts else 0)   # + the Jacobian at the optimum
     obj = Objective(space, nominal, problem, cap, tick)
@@ -235,10 +196,10 @@ def fit_effect(effect: str, nominal: PlantParams, problem, budget: Budget = STAN
     order = np.argsort(costs)
     starts: list[np.ndarray] = []
     for i in order:
-        if all(np.max(np.abs(design[i] - s)) > 0.15 for s in starts):
-            starts.append(design[i])
         if len(starts) >= budget.n_starts:
             break
+        if all(np.max(np.abs(design[i] - s)) > 0.15 for s in starts):
+            starts.append(design[i])
     runs = []
     for x0 in starts:
         local_cap = obj.n_eval + budget.ls_evals(n)
@@ -253,9 +214,13 @@ def fit_effect(effect: str, nominal: PlantParams, problem, budget: Budget = STAN
         finally:
             obj.cap = saved
     x_best = obj.best_x if obj.best_x is not None else np.full(n, 0.5)
-    unc = _uncertainty(obj, x_best)
+    if budget.n_starts > 0:
+        unc = _uncertainty(obj, x_best)
+    else:                           # a screening: the start design only
+        unc = {"sd": {k: None for k in space.keys}, "at_bound": {k: False for k in space.keys}}
     values = space.values(x_best)
-    return {"effect": effect, "params": values, "x_unit": x_best.tolist(), "cost": obj.best_cost,
+    return {"model": [c.label for c in space.model], "effect": "+".join(c.label for c in space.model),
+            "params": values, "x_unit": x_best.tolist(), "cost": obj.best_cost,
             "n_eval": obj.n_eval, "sd": unc["sd"], "at_bound": unc["at_bound"],
             "uncertainty_method": "least-squares Jacobian at the optimum (bins taken as independent)"}
 
@@ -308,8 +273,8 @@ def _tick_queue(n: int) -> None:
 
 
 def _task(args: tuple) -> dict[str, Any]:
-    effect, nominal, problem, budget, tag, starts = args
-    out = fit_effect(effect, nominal, problem, budget, _tick_queue, starts)
+    model, nominal, problem, budget, tag, starts = args
+    out = fit_model(model, nominal, problem, budget, _tick_queue, starts)
     out["tag"] = tag
     return out
 
@@ -336,25 +301,32 @@ def _shutdown() -> None:  # pragma: no cover - process exit
     _POOL.clear()
 
 
+def task_evaluations(task: tuple, budget: Budget) -> int:
+    """Largest number of simulations a fit task may take (for the progress bar)."""
+    n = Space.of(task[0]).n
+    starts = task[4] if len(task) > 4 else None
+    return budget.total(n) + n + 1 + (len(starts) if starts else 0)
+
+
 def default_workers() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
 
 def run_tasks(tasks: Sequence[tuple], budget: Budget, workers: int | None = None, progress: bool = True,
               desc: str = "fitting candidates", bar=None) -> list[dict[str, Any]]:
-    """Run fit tasks ``(effect, nominal, problem, tag[, starts])``; results in task order."""
+    """Run fit tasks ``(model, nominal, problem, tag[, starts])``; results in task order."""
     from tqdm import tqdm
 
     tasks = [tuple(t) + (None,) * (5 - len(t)) for t in tasks]
     workers = default_workers() if workers is None else max(1, int(workers))
-    total = sum(budget.total(Space.of(t[0]).n) + Space.of(t[0]).n + 1 for t in tasks)
+    total = sum(task_evaluations(t, budget) for t in tasks)
     own_bar = bar is None
     if own_bar:
         bar = tqdm(total=total, desc=desc, unit="sim", file=sys.stderr, disable=not progress, leave=False,
                    mininterval=0.5)
     try:
         if workers == 1 or len(tasks) == 1:
-            return [dict(fit_effect(e, p, r, budget, bar.update, st), tag=tag) for e, p, r, tag, st in tasks]
+            return [dict(fit_model(e, p, r, budget, bar.update, st), tag=tag) for e, p, r, tag, st in tasks]
         ex, q = _pool(workers)
         try:
             # longest first (the most parameters), so that no worker idles at the end
@@ -380,7 +352,7 @@ def run_tasks(tasks: Sequence[tuple], budget: Budget, workers: int | None = None
             _POOL.pop(workers, None)
             ex.shutdown(wait=False, cancel_futures=True)
             warnings.warn("fit worker processes failed; fitting in this process instead", RuntimeWarning)
-            return [dict(fit_effect(e, p, r, budget, bar.update, st), tag=tag) for e, p, r, tag, st in tasks]
+            return [dict(fit_model(e, p, r, budget, bar.update, st), tag=tag) for e, p, r, tag, st in tasks]
         except BaseException:
             # an interrupted pool is not reused
             _POOL.pop(workers, None)

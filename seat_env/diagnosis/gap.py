@@ -38,6 +38,7 @@ from typing import Sequence
 import numpy as np
 
 from .. import metrics
+from . import criteria
 from ..params import PlantParams
 from ..plant import kernel as K
 from ..runs import MeasuredRun
@@ -86,6 +87,7 @@ class RunData:
     excited: np.ndarray         # (nf,) bins where the stand excites
     Ym: np.ndarray              # (K, nf) measured seat segment spectra
     Tm: np.ndarray              # (nf,) measured transmissibility
+    crit: criteria.CritPlan | None = None   # blocks and measured sums of TFE and s_tx
     meta: dict = field(default_factory=dict)
 
     @property
@@ -164,7 +166,7 @@ def prepare_arrays(name: str, fs: float, load_kg: float, controller: str, a_base
                  u=np.ascontiguousarray(u, dtype=float), a_seat=np.asarray(a_seat, dtype=float),
                  x_rel=np.asarray(x_rel, dtype=float), seg_s=nper / fs, nperseg=nper, starts=starts,
                  window=window, f=f, Xb=Xb, Sbb=Sbb, band_bins=band_bins, excited=excited, Ym=Ym,
-                 Tm=np.zeros(nf),
+                 Tm=np.zeros(nf), crit=criteria.plan(a_base, a_seat, x_rel, fs),
                  meta=dict(meta or {}))
     rd.Tm = rd.transmissibility(Ym)
     return rd
@@ -303,12 +305,21 @@ class Comparison:
     band_floor: np.ndarray      # (runs, bands) noise floor
     run_gap: np.ndarray         # (runs,)
     run_floor: np.ndarray       # (runs,)
-    criteria: list              # per run: {"tfe":, "s_tx_mm":}
+    criteria: list              # per run: {"tfe":, "s_tx_mm":} (diagnosis criteria, :mod:`.criteria`)
     T_model: list               # per run: transmissibility on rd.f
+    crit_err: np.ndarray        # (runs, 2) dB errors of TFE and s_tx
+    crit_floor: np.ndarray      # (runs, 2) their noise floor
 
     @property
     def gap(self) -> float:
         return float(np.mean(self.run_gap)) if self.run_gap.size else float("nan")
+
+    @property
+    def crit_gap(self) -> float:
+        """Mean over runs of the RMS of the two criteria's dB errors."""
+        if not self.crit_err.size:
+            return float("nan")
+        return float(np.mean(np.sqrt(np.mean(self.crit_err ** 2, axis=1))))
 
     @property
     def floor(self) -> float:
@@ -318,12 +329,13 @@ class Comparison:
         idx = list(idx)
         return Comparison([self.names[i] for i in idx], self.band_abs[idx], self.band_signed[idx],
                           self.band_floor[idx], self.run_gap[idx], self.run_floor[idx],
-                          [self.criteria[i] for i in idx], [self.T_model[i] for i in idx])
+                          [self.criteria[i] for i in idx], [self.T_model[i] for i in idx],
+                          self.crit_err[idx], self.crit_floor[idx])
 
 
 def compare(rds: Sequence[RunData], recs: Sequence[np.ndarray], with_criteria: bool = True) -> Comparison:
     """Gap, floor and criteria of the model trajectories ``recs`` (kernel.R_* columns)."""
-    ba, bs, bf, rg, rf, cr, tm = [], [], [], [], [], [], []
+    ba, bs, bf, rg, rf, cr, tm, ce, cf = [], [], [], [], [], [], [], [], []
     for rd, rec in zip(rds, recs):
         a = rec[:, K.R_A_SEAT]
         Y = rd.seat_fft(a)
@@ -337,16 +349,17 @@ def compare(rds: Sequence[RunData], recs: Sequence[np.ndarray], with_criteria: b
         rg.append(rms_bands(b_abs))
         rf.append(rms_bands(fl))
         tm.append(T)
-        if with_criteria:
-            c = metrics.criteria(rd.a_base, a, rec[:, K.R_X], rd.fs)
-            cr.append({"tfe": c.tfe, "s_tx_mm": c.s_tx_mm})
-        else:
-            cr.append({})
-    return Comparison([rd.name for rd in rds], np.array(ba).reshape(len(rds), NB),
-                      np.array(bs).reshape(len(rds), NB), np.array(bf).reshape(len(rds), NB),
-                      np.array(rg), np.array(rf), cr, tm)
+        mc = criteria.model(rd.crit, a, rec[:, K.R_X], with_floor=with_criteria)
+        cr.append({"tfe": float(mc.values[0]), "s_tx_mm": float(mc.values[1])})
+        ce.append(mc.err_db)
+        cf.append(mc.floor_db)
+    n = len(rds)
+    return Comparison([rd.name for rd in rds], np.array(ba).reshape(n, NB),
+                      np.array(bs).reshape(n, NB), np.array(bf).reshape(n, NB),
+                      np.array(rg), np.array(rf), cr, tm, np.array(ce).reshape(n, 2), np.array(cf).reshape(n, 2))
 
 
 def measured_criteria(rd: RunData) -> dict:
-    c = metrics.criteria(rd.a_base, rd.a_seat, rd.x_rel, rd.fs)
-    return {"tfe": c.tfe, "s_tx_mm": c.s_tx_mm}
+    """The measurement's TFE and s_tx (mm) as the diagnosis compares them (:mod:`.criteria`)."""
+    m = criteria.measured(rd.crit)
+    return {"tfe": float(m[0]), "s_tx_mm": float(m[1])}

@@ -1,8 +1,9 @@
 """The human-readable diagnosis: ``report.md`` and its PNG figures.
 
-Figures (measured runs): measured vs nominal vs augmented transmissibility and
-seat-acceleration PSD of the held-out runs, the band-wise gap (nominal vs best
-candidate vs noise floor), the candidate ranking. Summary-level tables: the
+Figures (measured runs): measured vs nominal vs augmented (the accepted
+model) transmissibility and seat-acceleration PSD of the held-out runs, the
+band-wise gap (nominal vs accepted model vs noise floor), the ranking of the
+single candidates. Summary-level tables: the
 criteria per row (measured, nominal, augmented) and the ranking.
 
 Everything is drawn into a temporary folder beside the target and moved into
@@ -96,7 +97,7 @@ def _figures(result: dict, plots: dict, d: Path) -> list[tuple[str, str]]:
         ax.set_title("gap per band, held-out runs", fontsize=10)
         ax.legend(fontsize=8)
         _save(plt, fig, d, "gap_bands.png",
-              "Gap per band on held-out runs: nominal vs best candidate vs noise floor", figs)
+              "Gap per band on held-out runs: nominal vs accepted model vs noise floor", figs)
     elif plots.get("kind") == "table":
         rows = plots["rows"]
         fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
@@ -128,13 +129,16 @@ def _figures(result: dict, plots: dict, d: Path) -> list[tuple[str, str]]:
     fig, ax = plt.subplots(figsize=(6.5, 0.45 * len(cands) + 1.4))
     names = [c["effect"] for c in cands][::-1]
     vals = [c["holdout_gap_db"] for c in cands][::-1]
-    ax.barh(names, vals, color=["C3" if n == v["effect"] else "C1" for n in names])
+    kept = {c["name"] for c in v["components"]}
+    ax.barh(names, vals, color=["C3" if n.split("/")[0] in kept else "C1" for n in names])
     ax.axvline(v["gap_before_db"], color="C0", ls="--", label="nominal")
     ax.axvline(v["gap_before_db"] - v["threshold_db"], color="k", ls=":", label="nominal - noise threshold")
     ax.axvline(v["noise_floor_db"], color="0.5", ls="-.", label="noise floor")
+    if v["components"]:
+        ax.axvline(v["gap_after_db"], color="C3", ls="-", lw=1, label="accepted model")
     ax.set_xlabel("held-out gap, dB")
     ax.legend(fontsize=7, loc="best", framealpha=0.6)
-    _save(plt, fig, d, "ranking.png", "Candidates ranked by held-out gap", figs)
+    _save(plt, fig, d, "ranking.png", "Single candidates ranked by held-out gap (red: accepted components)", figs)
     return figs
 
 
@@ -173,25 +177,36 @@ def _markdown(result: dict, figures: list) -> str:
     L += [f"- {unit} with the largest gap: {', '.join(w['runs'])}", f"- controller: {w['controller']}",
           f"- time: {w['time_s'] if w['time_s'] else 'no growth through the runs'}", ""]
     L += ["## Verdict", "",
-          f"- effect: **{v['effect']}**",
+          f"- explanation: **{v['explained']}**" + (f" ({v['residual_above_noise_db']:.2f} dB remain above noise)"
+                                                    if v["explained"] == "partly" else ""),
           f"- held-out gap: {v['gap_before_db']:.3f} dB (nominal) -> {v['gap_after_db']:.3f} dB; shrink "
           f"{100 * v['shrink']:.0f} %",
+          f"- held-out TFE error {100 * v['errors']['tfe_before']:.1f} % -> {100 * v['errors']['tfe_after']:.1f} %, "
+          f"s_tx error {100 * v['errors']['s_tx_before']:.1f} % -> {100 * v['errors']['s_tx_after']:.1f} %",
           f"- noise floor {v['noise_floor_db']:.3f} dB; threshold {v['threshold_db']:.3f} dB ({v['rule']})",
-          f"- held out: {result['holdout_method']}", ""]
-    bc = v.get("by_criterion")
-    if bc:
-        L += ["### By criterion (same held-out predictions)", "",
-              "| criterion | nominal dB | noise floor dB | best admissible | after dB | beyond noise | held-out dB per candidate |",
-              "|---|---|---|---|---|---|---|"]
-        for crit, b in bc.items():
-            per = ", ".join(f"{e} {g:.2f}" for e, g in b["holdout_gap_db"].items())
-            L.append(f"| {crit} | {b['gap_before_db']:.3f} | {b['noise_floor_db']:.3f} | {b['best'] or '-'} | "
-                     f"{b['gap_after_db']:.3f} | {'yes' if b['beyond_noise'] else 'no'} | {per} |")
-        L += ["", "(admissible: keeps the other criterion's held-out gap within its threshold of the nominal's)", ""]
+          f"- held out: {result['holdout_method']}"]
+    if v.get("plant_file"):
+        L.append(f"- corrected plant: `{v['plant_file']}`")
+    L.append("")
+    if v["components"]:
+        L += ["| # | kind | component | parameters (± 1 sd) | held-out gap after it, dB |", "|---|---|---|---|---|"]
+        for i, c in enumerate(v["components"], 1):
+            form = "" if c["form"] in ("template", "value") else f" ({c['form']})"
+            L.append(f"| {i} | {'calibration error' if c['kind'] == 'calibration' else 'effect'} | "
+                     f"{c['name']}{form} | {_md_params(c)} | {c['holdout_gap_db']:.3f} |")
+        L.append("")
+    if result.get("steps"):
+        L += ["### Search steps", ""]
+        for i, step in enumerate(result["steps"], 1):
+            tried = "; ".join(f"{t['model']} {t['holdout_gap_db']:.3f} dB{' (passes)' if t['passed'] else ''}"
+                              for t in step)
+            L.append(f"{i}. {tried}")
+        L.append("")
     L += ["## Candidates (best held-out gap first)", "",
-          "| effect | fitted parameters (± 1 sd) | fit gap dB | held-out gap dB |", "|---|---|---|---|"]
+          "| candidate | kind | fitted alone (± 1 sd) | fit gap dB | held-out gap dB |", "|---|---|---|---|---|"]
     for c in result["candidates"]:
-        L.append(f"| {c['effect']} | {_md_params(c)} | {c['fit_gap_db']:.3f} | {c['holdout_gap_db']:.3f} |")
+        L.append(f"| {c['effect']} | {c['kind']} | {_md_params(c)} | {c['fit_gap_db']:.3f} | "
+                 f"{c['holdout_gap_db']:.3f} |")
     L += ["", f"## Held-out {unit}", "",
           "| name | measured TFE | s_tx mm | nominal TFE | s_tx mm | augmented TFE | s_tx mm |",
           "|---|---|---|---|---|---|---|"]

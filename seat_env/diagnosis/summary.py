@@ -15,11 +15,11 @@ peak-to-peak value, grows with the run's length); the row's model criteria
 are the means over seeds.
 
 Summary gap (dB): RMS over rows and both criteria of
-``20 log10(model / measured)``. Candidates are fitted to the rows' dB errors
-divided by their noise ``sigma`` (below; the maximum-likelihood fit), ranked
-and judged by the unweighted summary gap on held-out rows; the verdict also
-carries the same held-out comparison criterion by criterion
-(``verdict.by_criterion``).
+``20 log10(model / measured)``. Candidates (:mod:`.candidates`) are fitted to
+the rows' dB errors divided by their noise ``sigma`` (below; the
+maximum-likelihood fit), and the compound search (:mod:`.search`) ranks and
+judges models by the unweighted summary gap on held-out rows
+(:class:`TableStudy`).
 
 Noise: a measured criterion is one test, i.e. one random realisation, so it
 scatters like a single simulated run: its standard deviation is the
@@ -33,7 +33,7 @@ gap of a model right but for noise).
 
 Hold-out: the ``--holdout`` table's rows; without one, leave-one-row-out
 (each row predicted by a fit on the others; the reported parameters come from
-a fit on all rows started from the fold optima).
+a further fit on all rows).
 """
 
 from __future__ import annotations
@@ -53,10 +53,11 @@ from .. import metrics
 from ..benchmark.paper import BENCH_DURATION_S, BENCH_SETUP
 from ..errors import InputError
 from ..excitation import white_noise
-from ..params import PlantParams, load_params
+from ..params import PlantParams
 from ..plant import kernel as K
 from . import fit as fitmod
-from . import gap, where
+from . import gap, noise, where
+from .search import Score, Thresholds
 
 COLUMNS = ("load_kg", "controller", "rms_ms2", "tfe", "s_tx_mm")
 CONTROLLERS = ("constant", "skyhook")
@@ -77,8 +78,7 @@ TOL_TFE, TOL_STX = 0.02, 0.02
 #: evaluations from the best (six residuals at most: the search converges in a few steps, and each
 #: evaluation is 2 seeds x rows closed-loop runs of 120 s).
 TABLE_BUDGET = fitmod.Budget(init_per_param=4, init_min=8, n_starts=1, ls_per_param=3, name="table")
-FINAL_BUDGET = fitmod.Budget(init_per_param=0, init_min=0, n_starts=1, ls_per_param=3, name="table-final")
-FLOOR_SHARE, SE_MULTIPLE, ABS_MIN_DB = 0.5, 3.0, 0.01
+SE_MULTIPLE = 3.0
 DB = 20.0 / math.log(10.0)
 
 
@@ -284,136 +284,92 @@ class TableProblem:
         return e.ravel() / math.sqrt(2 * len(self.rows))
 
 
-# ------------------------------------------------------------------ diagnosis
+# ------------------------------------------------------------------ the table as a study
 
-def diagnose_table(table, plant, holdout, names: list[str], progress: bool, workers, budget) -> tuple[dict, dict]:
-    from tqdm import tqdm
-    import sys
+class TableStudy:
+    """Rows of criteria as a :class:`~seat_env.diagnosis.search.Study`: the fit
+    problems are the fit rows of each fold (leave-one-row-out, with a last fit
+    on all rows for the reported parameters, or the whole table against a
+    ``--holdout`` table); a model is scored by its held-out rows' summary gap."""
 
-    from .core import SCHEMA, _r, _round_params, _round_tree, _sig, augmented_params, headline
+    kind = "table"
+
+    def __init__(self, nominal: PlantParams, rows: list, hrows: list | None):
+        self.nominal, self.rows, self.hrows = nominal, rows, hrows
+        n_seeds = len(SEEDS)
+        self.nom_mean, _ = row_criteria(nominal, rows)
+        _, self.nom_sd = row_criteria(nominal, rows, NOISE_SEEDS)
+        _, sig_fit = noise_sigma(self.nom_mean, self.nom_sd, n_seeds)
+        self.sig_all = sig_fit
+        if hrows is not None:
+            self.folds = [(list(range(len(rows))), None)]
+            self.has_final = False
+            self.held = list(hrows)
+            self.held_fold = [0] * len(hrows)
+            h_mean, _ = row_criteria(nominal, hrows)
+            _, h_sd = row_criteria(nominal, hrows, NOISE_SEEDS)
+        else:
+            if len(rows) < 2:
+                raise InputError("one row only: give a --holdout table, or at least two rows for leave-one-out")
+            self.folds = [([j for j in range(len(rows)) if j != i], [i]) for i in range(len(rows))]
+            self.has_final = True
+            self.held = list(rows)
+            self.held_fold = list(range(len(rows)))
+            h_mean, h_sd = self.nom_mean, self.nom_sd
+        self.sig_meas_h, self.sig_h = noise_sigma(h_mean, h_sd, n_seeds)
+        self.problems = [TableProblem([rows[i] for i in fi], sig_fit[fi]) for fi, _ in self.folds]
+        if self.has_final:
+            self.problems.append(TableProblem(rows, sig_fit))
+        self.meas = np.array([[r.tfe, r.s_tx_mm] for r in self.held])
+
+    def evaluate(self, fold_params) -> Score:
+        mean = np.zeros((len(self.held), 2))
+        sd = np.zeros((len(self.held), 2))
+        for k, params in enumerate(fold_params):
+            idx = [i for i, f in enumerate(self.held_fold) if f == k]
+            if idx:
+                m, s = row_criteria(params, [self.held[i] for i in idx])
+                mean[idx], sd[idx] = m, s
+        e = db_errors(mean, self.held)
+        return Score(None, summary_gap(e), e, mean / self.meas - 1.0, (mean, sd))
+
+    def thresholds(self, scores) -> Thresholds:
+        floor = summary_gap(self.sig_h)
+        nominal = scores[0]
+        best = min(scores[1:], key=lambda s: s.crit) if len(scores) > 1 else nominal
+        se = _difference_sd(nominal.err_db, best.err_db, self.sig_meas_h)
+        self.difference_se = se
+        thr = float(max(noise.verdict_threshold(floor), SE_MULTIPLE * se))
+        return Thresholds(None, floor, None, thr)
+
+
+def diagnose(table, nominal: PlantParams, holdout, singles, progress: bool, workers, budget,
+             max_components: int) -> tuple[dict, dict, object]:
+    """Read, locate, search, judge a criteria table: the result document (without
+    the input block), the report's plot data and the search result."""
+    from . import search as searchmod
+    from . import verdict as verdictmod
+    from .words import ctrl_words, r, round_params, round_tree, sig
 
     t0 = time.perf_counter()
-    nominal = plant if isinstance(plant, PlantParams) else load_params(plant)
     rows = read_table(table)
     hrows = read_table(holdout) if holdout is not None else None
     budget = budget or TABLE_BUDGET
-    if hrows is None and len(rows) < 2:
-        raise InputError(f"{table}: one row only: give a --holdout table, or at least two rows for leave-one-out")
-    if hrows is not None:
-        folds = [(list(range(len(rows))), None)]
-        method = f"holdout table: {holdout}"
-    else:
-        folds = [([j for j in range(len(rows)) if j != i], [i]) for i in range(len(rows))]
-        method = "leave-one-row-out (reported parameters: a fit on all rows, started from the fold optima)"
-    n_seeds = len(SEEDS)
-
-    # ---- nominal (means on SEEDS like every model; the spread of one run from NOISE_SEEDS)
-    nom_mean, _ = row_criteria(nominal, rows)
-    _, nom_sd = row_criteria(nominal, rows, NOISE_SEEDS)
-    e_nom = db_errors(nom_mean, rows)
-
-    # ---- fits (residuals weighted by the noise of each row and criterion)
-    _, sig_fit = noise_sigma(nom_mean, nom_sd, n_seeds)
-    fold_tasks = [(e, nominal, TableProblem([rows[i] for i in fi], sig_fit[fi]), (e, k))
-                  for e in names for k, (fi, _) in enumerate(folds)]
-    total = sum(budget.total(fitmod.Space.of(t[0]).n) + fitmod.Space.of(t[0]).n + 1 for t in fold_tasks)
-    if hrows is None:
-        total += sum(FINAL_BUDGET.total(fitmod.Space.of(e).n) + len(folds) + fitmod.Space.of(e).n + 1 for e in names)
-    bar = tqdm(total=total, desc="fitting candidates", unit="sim", file=sys.stderr, disable=not progress,
-               leave=False, mininterval=0.5)
+    study = TableStudy(nominal, rows, hrows)
+    method = (f"holdout table: {holdout}" if hrows is not None else
+              "leave-one-row-out (reported parameters: a fit on all rows)")
     t_fit0 = time.perf_counter()
-    try:
-        fits = {tuple(f["tag"]): f for f in fitmod.run_tasks(fold_tasks, budget, workers, progress, bar=bar)}
-        if hrows is None:
-            final_tasks = [(e, nominal, TableProblem(rows, sig_fit), (e, "final"),
-                            [fits[(e, k)]["params"] for k in range(len(folds))]) for e in names]
-            for f in fitmod.run_tasks(final_tasks, FINAL_BUDGET, workers, progress, bar=bar):
-                fits[tuple(f["tag"])] = f
-    finally:
-        bar.close()
+    res = searchmod.search(study, singles, budget, workers, progress, max_components=max_components)
     t_fit = time.perf_counter() - t_fit0
-    final_key = (lambda e: (e, "final")) if hrows is None else (lambda e: (e, 0))
-
-    # ---- held-out predictions
-    if hrows is not None:
-        held = hrows
-        h_nom_mean, _ = row_criteria(nominal, hrows)
-        _, h_nom_sd = row_criteria(nominal, hrows, NOISE_SEEDS)
-        h_pred = {e: row_criteria(augmented_params(nominal, fits[(e, 0)]), hrows) for e in names}
-    else:
-        held = rows
-        h_nom_mean, h_nom_sd = nom_mean, nom_sd
-        h_pred = {}
-        for e in names:
-            m = np.zeros((len(rows), 2))
-            s = np.zeros((len(rows), 2))
-            for k, (_, hi) in enumerate(folds):
-                mk, sk = row_criteria(augmented_params(nominal, fits[(e, k)]), [rows[i] for i in hi])
-                m[hi], s[hi] = mk, sk
-            h_pred[e] = (m, s)
-    e_hold_nom = db_errors(h_nom_mean, held)
-    final = {e: row_criteria(augmented_params(nominal, fits[final_key(e)]), rows) for e in names}
-
-    # ---- noise
-    _, sig_all = noise_sigma(nom_mean, nom_sd, n_seeds)
-    sig_meas_h, sig_h = noise_sigma(h_nom_mean, h_nom_sd, n_seeds)
+    verdict = verdictmod.build(res, "rows")
+    verdict["difference_se_db"] = r(study.difference_se)
+    verdict["rule"] += (f"; for tables the threshold is also at least {SE_MULTIPLE:g} x the SD of the gap "
+                        "difference under the measurements' noise")
+    best = res.best
+    final_params = best.params(nominal, len(study.problems) - 1) if best is not None else nominal
+    e_nom = db_errors(study.nom_mean, rows)
+    sig_all = study.sig_all
     floor_all = summary_gap(sig_all)
-    floor_h = summary_gap(sig_h)
-
-    # ---- ranking, verdict
-    cands = []
-    for e in names:
-        f = fits[final_key(e)]
-        c = {"effect": e, "params": _round_params(f["params"]),
-             "fit_gap_db": _r(summary_gap(db_errors(final[e][0], rows))),
-             "holdout_gap_db": _r(summary_gap(db_errors(h_pred[e][0], held))),
-             "params_sd": {k: (_sig(v) if v is not None else None) for k, v in f["sd"].items()},
-             "at_bound": f["at_bound"],
-             "evaluations": int(sum(v["n_eval"] for k, v in fits.items() if k[0] == e))}
-        if hrows is None:
-            c["fold_params"] = [_round_params(fits[(e, k)]["params"]) for k in range(len(folds))]
-        cands.append(c)
-    cands.sort(key=lambda c: (c["holdout_gap_db"], c["effect"]))
-    best = cands[0]["effect"]
-    e_best = db_errors(h_pred[best][0], held)
-    g0, g1 = summary_gap(e_hold_nom), summary_gap(e_best)
-    se = _difference_sd(e_hold_nom, e_best, sig_meas_h)
-    thr = float(max(ABS_MIN_DB, FLOOR_SHARE * floor_h, SE_MULTIPLE * se))
-    named = (g0 - g1) > thr
-    runner = cands[1] if len(cands) > 1 else None
-    verdict = {"effect": best if named else "none", "gap_before_db": _r(g0), "gap_after_db": _r(g1 if named else g0),
-               "shrink": _r(1.0 - g1 / g0 if named and g0 > 0 else 0.0), "threshold_db": _r(thr),
-               "noise_floor_db": _r(floor_h), "difference_se_db": _r(se),
-               "best_candidate": {"effect": best, "gap_after_db": _r(g1), "shrink": _r(1.0 - g1 / g0 if g0 > 0 else 0.0)},
-               "runner_up": ({"effect": runner["effect"], "holdout_gap_db": runner["holdout_gap_db"]} if runner else None),
-               "rule": (f"the best held-out candidate is named when it lowers the held-out summary gap by more than "
-                        f"max({FLOOR_SHARE:g} x noise floor, {SE_MULTIPLE:g} x SD of the difference under the "
-                        f"measurements' noise, {ABS_MIN_DB:g} dB); else none")}
-    if named and g0 - floor_h > 0:
-        verdict["explained_excess"] = _r((g0 - g1) / (g0 - floor_h))
-
-    # ---- the same held-out predictions, criterion by criterion (information beside the verdict)
-    # A candidate counts for one criterion only if it does not spoil the other one (its held-out gap
-    # there is not worse than the nominal's by more than that criterion's noise threshold).
-    crit_gap = {e: np.sqrt(np.mean(db_errors(h_pred[e][0], held) ** 2, axis=0)) for e in names}
-    nom_c = np.sqrt(np.mean(e_hold_nom ** 2, axis=0))
-    fl_c = np.sqrt(np.mean(sig_h ** 2, axis=0))
-    thr_c = np.maximum(ABS_MIN_DB, FLOOR_SHARE * fl_c)
-    by_criterion = {}
-    for j, cname in enumerate(("tfe", "s_tx")):
-        other = 1 - j
-        ok = [e for e in names if crit_gap[e][other] - nom_c[other] <= thr_c[other]]
-        bc = min(ok, key=lambda e: (crit_gap[e][j], e)) if ok else None
-        after = float(crit_gap[bc][j]) if bc else float(nom_c[j])
-        gb = float(nom_c[j])
-        by_criterion[cname] = {"gap_before_db": _r(gb), "noise_floor_db": _r(fl_c[j]), "threshold_db": _r(thr_c[j]),
-                               "best": bc, "gap_after_db": _r(after), "shrink": _r(1 - after / gb if gb > 0 else 0.0),
-                               "beyond_noise": bool(bc is not None and gb - after > thr_c[j]),
-                               "holdout_gap_db": {e: _r(crit_gap[e][j]) for e in sorted(names, key=lambda e: crit_gap[e][j])},
-                               "admissible": ok,
-                               "rule": "best held-out gap on this criterion among candidates that keep the other "
-                                       "criterion's held-out gap within its threshold of the nominal's"}
-    verdict["by_criterion"] = by_criterion
 
     # ---- where: by intensity, controller and criterion
     row_gap = np.sqrt(np.mean(e_nom ** 2, axis=1))
@@ -421,16 +377,17 @@ def diagnose_table(table, plant, holdout, names: list[str], progress: bool, work
     excess = row_gap - row_floor
     top = float(np.max(excess))
     sel = [i for i in range(len(rows)) if excess[i] >= 0.5 * top] if top > 0 else list(range(len(rows)))
-    worst = where.locate_runs([r.name for r in rows], row_gap, row_floor)
-    ctrl, groups = where.locate_controller([r.controller for r in rows], row_gap, row_floor)
-    z = np.sqrt(np.mean((e_nom / sig_all) ** 2, axis=0))         # per criterion, in noise units
+    worst = where.locate_runs([x.name for x in rows], row_gap, row_floor)
+    ctrl, groups = where.locate_controller([x.controller for x in rows], row_gap, row_floor)
+    z = np.sqrt(np.mean((e_nom / sig_all) ** 2, axis=0))
     shows = [bool(zc > 2.0) for zc in z]
-    criterion = {(True, True): "both", (True, False): "tfe", (False, True): "s_tx", (False, False): "neither"}[tuple(shows)]
+    criterion = {(True, True): "both", (True, False): "tfe", (False, True): "s_tx", (False, False): "neither"}[
+        tuple(shows)]
     rms_sel = sorted({rows[i].rms_ms2 for i in sel})
     mean_e = e_nom[sel].mean(axis=0)
-    kinds = sorted({r.controller for r in rows})
+    kinds = sorted({x.controller for x in rows})
     ctrl_txt = (f"in {'sky-hook' if kinds[0] == 'skyhook' else 'constant-voltage'} rows (the only controller "
-                f"in the table)" if len(kinds) == 1 else _ctrl_words(ctrl))
+                f"in the table)" if len(kinds) == 1 else ctrl_words(ctrl, "rows"))
     words = (f"the model {'over' if mean_e[0] > 0 else 'under'}-predicts TFE by {abs(_pct(mean_e[0])):.1f} % and "
              f"{'over' if mean_e[1] > 0 else 'under'}-predicts s_tx by {abs(_pct(mean_e[1])):.1f} % at "
              f"{_rng(rms_sel)} m/s^2 {ctrl_txt} (summary gap {summary_gap(e_nom):.2f} dB against a noise "
@@ -439,57 +396,68 @@ def diagnose_table(table, plant, holdout, names: list[str], progress: bool, work
         words += "; the summary gap is within what the noise explains"
     where_doc = {"band_hz": None, "runs": worst, "controller": ctrl, "time_s": None, "summary": words,
                  "rms_ms2": [rms_sel[0], rms_sel[-1]], "criterion": criterion,
-                 "criterion_z": {"tfe": _r(z[0]), "s_tx": _r(z[1])}, "controller_groups": _round_tree(groups)}
+                 "criterion_z": {"tfe": r(z[0]), "s_tx": r(z[1])}, "controller_groups": round_tree(groups)}
 
+    cands = []
+    for f in sorted(res.singles, key=lambda f: (f.score.crit, f.label)):
+        c, fin = f.model[0], f.final
+        fm, _ = row_criteria(f.params(nominal, len(f.fits) - 1), rows)
+        doc = {"effect": c.label, "kind": c.kind, "params": round_params(fin["params"]),
+               "fit_gap_db": r(summary_gap(db_errors(fm, rows))), "holdout_gap_db": r(f.score.crit),
+               "params_sd": {k: sig(v) for k, v in fin["sd"].items()}, "at_bound": fin["at_bound"],
+               "evaluations": int(sum(x["n_eval"] for x in f.fits))}
+        if study.has_final:
+            doc["fold_params"] = [round_params(x["params"]) for x in f.fits[:-1]]
+        cands.append(doc)
+    steps = [[{"model": f.label, "holdout_gap_db": r(f.score.crit), "passed": bool(ok)} for f, ok in step]
+             for step in res.steps]
+    fin_score = best.score if best is not None else res.nominal
+    h_nom, h_aug = res.nominal.detail[0], fin_score.detail[0]
     holdout_rows = []
-    for i, r in enumerate(held):
-        holdout_rows.append({"run": r.name, "measured": {"tfe": r.tfe, "s_tx_mm": r.s_tx_mm},
-                             "nominal": {"tfe": _r(h_nom_mean[i, 0]), "s_tx_mm": _r(h_nom_mean[i, 1], 2)},
-                             "augmented": {"tfe": _r(h_pred[best][0][i, 0]), "s_tx_mm": _r(h_pred[best][0][i, 1], 2)},
-                             "rms_ms2": r.rms_ms2, "load_kg": r.load_kg, "controller": r.controller,
-                             "gap_nominal_db": _r(summary_gap(e_hold_nom[i])), "gap_augmented_db": _r(summary_gap(e_best[i]))})
+    for i, x in enumerate(study.held):
+        holdout_rows.append({"run": x.name, "measured": {"tfe": x.tfe, "s_tx_mm": x.s_tx_mm},
+                             "nominal": {"tfe": r(h_nom[i, 0]), "s_tx_mm": r(h_nom[i, 1], 2)},
+                             "augmented": {"tfe": r(h_aug[i, 0]), "s_tx_mm": r(h_aug[i, 1], 2)},
+                             "rms_ms2": x.rms_ms2, "load_kg": x.load_kg, "controller": x.controller,
+                             "gap_nominal_db": r(summary_gap(res.nominal.err_db[i])),
+                             "gap_augmented_db": r(summary_gap(fin_score.err_db[i]))})
     per_row = []
-    for i, r in enumerate(rows):
-        per_row.append({"run": r.name, "controller": r.controller, "load_kg": r.load_kg, "rms_ms2": r.rms_ms2,
-                        "measured": {"tfe": r.tfe, "s_tx_mm": r.s_tx_mm},
-                        "nominal": {"tfe": _r(nom_mean[i, 0]), "s_tx_mm": _r(nom_mean[i, 1], 2)},
-                        "nominal_sd": {"tfe": _r(nom_sd[i, 0]), "s_tx_mm": _r(nom_sd[i, 1], 2)},
-                        "tfe_err": _r(nom_mean[i, 0] / r.tfe - 1.0), "s_tx_err": _r(nom_mean[i, 1] / r.s_tx_mm - 1.0),
-                        "error_db": {"tfe": _r(e_nom[i, 0]), "s_tx": _r(e_nom[i, 1])},
-                        "noise_db": {"tfe": _r(sig_all[i, 0]), "s_tx": _r(sig_all[i, 1])}})
-    t_total = time.perf_counter() - t0
+    for i, x in enumerate(rows):
+        per_row.append({"run": x.name, "controller": x.controller, "load_kg": x.load_kg, "rms_ms2": x.rms_ms2,
+                        "measured": {"tfe": x.tfe, "s_tx_mm": x.s_tx_mm},
+                        "nominal": {"tfe": r(study.nom_mean[i, 0]), "s_tx_mm": r(study.nom_mean[i, 1], 2)},
+                        "nominal_sd": {"tfe": r(study.nom_sd[i, 0]), "s_tx_mm": r(study.nom_sd[i, 1], 2)},
+                        "tfe_err": r(study.nom_mean[i, 0] / x.tfe - 1.0),
+                        "s_tx_err": r(study.nom_mean[i, 1] / x.s_tx_mm - 1.0),
+                        "error_db": {"tfe": r(e_nom[i, 0]), "s_tx": r(e_nom[i, 1])},
+                        "noise_db": {"tfe": r(sig_all[i, 0]), "s_tx": r(sig_all[i, 1])}})
     result = {
-        "schema": SCHEMA, "where": where_doc, "candidates": cands, "verdict": verdict, "holdout": holdout_rows,
-        "augmented_effect": best, "holdout_method": method, "holdout_runs": [r.name for r in held],
-        "fit_runs": [r.name for r in rows],
-        "input": {"kind": "table", "table": str(table), "holdout": None if holdout is None else str(holdout),
-                  "plant": plant if isinstance(plant, str) else "<PlantParams>", "rows": len(rows),
-                  "holdout_rows": len(held)},
+        "where": where_doc, "candidates": cands, "verdict": verdict, "steps": steps, "holdout": holdout_rows,
+        "augmented_effect": "+".join(c.label for c in best.model) if best is not None else "none",
+        "holdout_method": method, "holdout_runs": [x.name for x in study.held], "fit_runs": [x.name for x in rows],
         "gap": {"definition": "summary gap: RMS over rows and both criteria (TFE, s_tx) of 20 log10(model/measured); "
                               f"model = mean over seeds {list(SEEDS)} of {DURATION_S:g} s closed-loop runs of band-limited "
                               "white noise 0.5-10 Hz at the row's RMS (benchmark setup)",
-                "gap_db": _r(summary_gap(e_nom)), "noise_floor_db": _r(floor_all),
-                "tfe_err_mean_abs": _r(float(np.mean([abs(r["tfe_err"]) for r in per_row]))),
-                "s_tx_err_mean_abs": _r(float(np.mean([abs(r["s_tx_err"]) for r in per_row]))),
+                "gap_db": r(summary_gap(e_nom)), "noise_floor_db": r(floor_all),
+                "tfe_err_mean_abs": r(float(np.mean([abs(x["tfe_err"]) for x in per_row]))),
+                "s_tx_err_mean_abs": r(float(np.mean([abs(x["s_tx_err"]) for x in per_row]))),
                 "rows": per_row},
-        "noise": {"method": "sigma per row and criterion = 8.69 sqrt(sd^2 (1 + 1/n_seeds) + step^2/12) / value, sd the "
-                            "seed-to-seed SD of one simulated run (a measurement is one run), step the table's rounding; "
-                            "floor = RMS of sigma",
-                  "fit_rows_db": _r(floor_all), "holdout_db": _r(floor_h), "threshold_db": _r(thr),
-                  "seeds": list(SEEDS), "noise_seeds": list(NOISE_SEEDS), "duration_s": DURATION_S},
-        "fit": {"budget": budget.as_dict(), "final_budget": FINAL_BUDGET.as_dict() if hrows is None else None,
-                "parameter_space": "unit box; log scale for ranges of a decade or more",
-                "search": "start design (even grid for one parameter, Latin hypercube otherwise), then least_squares "
-                          "(trf, bounded) from the best distinct starts, on the rows' dB errors divided by their "
-                          "noise sigma (ranking and verdict use the unweighted summary gap)",
+        "noise": {"method": "sigma per row and criterion = 8.69 sqrt(sd^2 (1 + 1/n_seeds) + step^2/12 + (tol value)^2) "
+                            "/ value, sd the seed-to-seed SD of one simulated run (a measurement is one run), step the "
+                            "table's rounding, tol a 2 % transducer tolerance; floor = RMS of sigma",
+                  "fit_rows_db": r(floor_all), "holdout_db": r(res.thresholds.crit_floor),
+                  "threshold_db": r(res.thresholds.crit), "seeds": list(SEEDS), "noise_seeds": list(NOISE_SEEDS),
+                  "duration_s": DURATION_S},
+        "fit": {"budget": budget.as_dict(), "parameter_space": "unit box; log scale for ranges of a decade or more",
+                "search": "single candidates, then compound models refitted together (at most 3 components); each "
+                          "fit: start design, then least_squares (trf, bounded) on the rows' dB errors divided by "
+                          "their noise sigma (ranking and verdict use the unweighted summary gap)",
                 "workers": fitmod.default_workers() if workers is None else int(workers)},
-        "timing": {"fit_s": _r(t_fit, 2), "diagnosis_s": _r(t_total, 2)},
+        "timing": {"fit_s": r(t_fit, 2), "diagnosis_s": r(time.perf_counter() - t0, 2)},
     }
-    result["line"] = headline(result)
-    plots = {"kind": "table", "best": best, "rows": holdout_rows,
-             "candidates": {e: h_pred[e][0].tolist() for e in names}}
-    return result, plots
-
+    plots = {"kind": "table", "best": result["augmented_effect"], "rows": holdout_rows,
+             "candidates": {f.label: f.score.detail[0].tolist() for f in res.singles}}
+    return result, plots, (res, study, final_params)
 
 def _difference_sd(e0: np.ndarray, e1: np.ndarray, sig_meas: np.ndarray, n: int = 4000) -> float:
     """SD of gap(e0) - gap(e1) when the measured values scatter by ``sig_meas`` (dB)."""
@@ -506,7 +474,3 @@ def _pct(db: float) -> float:
 
 def _rng(vals: list) -> str:
     return f"{vals[0]:g}" if len(vals) == 1 else f"{vals[0]:g}-{vals[-1]:g}"
-
-
-def _ctrl_words(ctrl: str) -> str:
-    return {"constant": "in constant-voltage rows", "skyhook": "in sky-hook rows"}.get(ctrl, "under all controllers")

@@ -1,0 +1,275 @@
+"""Measured runs as a :class:`~seat_env.diagnosis.search.Study`.
+
+Every run is replayed through a model (its ``a_base`` and recorded ``u``, open
+loop, from rest). The fit problems are the fit runs of each fold
+(:class:`~seat_env.diagnosis.fit.RunsProblem`: band and criteria residuals);
+a model is scored on the held-out runs: the ``--holdout`` runs, or, without
+them, a stated split of ``RUNS_DIR`` (:func:`self_split`; ``loro`` for
+leave-one-run-out, whose reported parameters come from a further fit on all
+runs). Noise floors (:mod:`.noise`, :mod:`.criteria`): per run, band and
+criterion, the smallest over the models tried.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import InputError, RunFormatError
+from ..runs import check_disjoint
+from ..params import PlantParams
+from . import fit as fitmod
+from . import criteria, gap, noise
+from .search import Score, Thresholds, threshold
+
+
+def read_runs(folder, what: str):
+    from ..runs import read_runs as _read
+
+    try:
+        runs = _read(folder)
+    except RunFormatError as exc:
+        if what == "--holdout":
+            raise RunFormatError(f"--holdout {exc}") from None
+        raise
+    for run in runs:
+        if not run.load_kg > 0.0:
+            raise InputError(f"{folder}/{run.name}.json: load_kg is {run.load_kg:g}; the diagnosis needs the "
+                             "mass on the seat (> 0 kg)")
+    return runs
+
+
+def self_split(rds: Sequence[gap.RunData]) -> tuple[list[int], list[int], str]:
+    """The tool's own hold-out when no ``--holdout`` is given: within each
+    controller type, runs ordered by (load, base RMS, name), every third run
+    held out (round(n/3) of a group of n >= 2, evenly spaced, never the
+    first); a group of one is fitted only. With no group of two, the last run
+    is held out."""
+    n = len(rds)
+    if n < 2:
+        raise InputError("only one run: give --holdout runs, or at least two runs so that one can be held out")
+    hold: list[int] = []
+    groups: dict[str, list[int]] = {}
+    for i, rd in enumerate(rds):
+        groups.setdefault(rd.controller, []).append(i)
+    for kind, idx in sorted(groups.items()):
+        idx = sorted(idx, key=lambda i: (rds[i].load_kg, rds[i].rms_base, rds[i].name))
+        m = len(idx)
+        if m < 2:
+            continue
+        k = max(1, int(round(m / 3)))
+        for j in range(k):
+            hold.append(idx[min(m - 1, max(1, int((j + 0.5) * m / k)))])
+    if not hold:
+        hold = [n - 1]
+    hold = sorted(set(hold))
+    fit_idx = [i for i in range(n) if i not in hold]
+    desc = ("split: within each controller type, runs ordered by load, base RMS and name; every third "
+            "run held out (none of a type with one run)")
+    return fit_idx, hold, desc
+
+
+class RunsStudy:
+    kind = "runs"
+
+    def __init__(self, nominal: PlantParams, rds: list, hrds: list | None, self_holdout: str,
+                 criteria_weight: float = 1.0):
+        self.nominal, self.rds, self.hrds = nominal, rds, hrds
+        if hrds is not None:
+            self.folds = [(list(range(len(rds))), None)]
+            self.method = "holdout folder"
+            self.fit_idx = list(range(len(rds)))
+            self.has_final = False
+        elif self_holdout == "loro":
+            if len(rds) < 2:
+                raise InputError("only one run: leave-one-run-out needs at least two")
+            self.folds = [([j for j in range(len(rds)) if j != i], [i]) for i in range(len(rds))]
+            self.method = "leave-one-run-out over RUNS_DIR (reported parameters: a fit on all runs)"
+            self.fit_idx = list(range(len(rds)))
+            self.has_final = True
+        else:
+            fit_idx, hold_idx, self.method = self_split(rds)
+            self.folds = [(fit_idx, hold_idx)]
+            self.fit_idx = fit_idx
+            self.has_final = False
+        probs = [fitmod.RunsProblem([rds[i] for i in fi], criteria_weight) for fi, _ in self.folds]
+        if self.has_final:
+            probs.append(fitmod.RunsProblem(rds, criteria_weight))
+        self.problems = probs
+        if hrds is not None:
+            self.held = list(hrds)
+            self.held_fold = [0] * len(hrds)
+        else:
+            self.held = [rds[i] for _, hi in self.folds for i in hi]
+            self.held_fold = [k for k, (_, hi) in enumerate(self.folds) for _ in hi]
+        self.meas = np.array([[c["tfe"], c["s_tx_mm"]] for c in map(gap.measured_criteria, self.held)])
+
+    def evaluate(self, fold_params: Sequence[PlantParams]) -> Score:
+        plist = [fold_params[k] for k in self.held_fold]
+        recs = gap.replay_records(plist, self.held)
+        comp = gap.compare(self.held, recs)
+        vals = np.array([[c["tfe"], c["s_tx_mm"]] for c in comp.criteria])
+        with np.errstate(all="ignore"):
+            rel = vals / self.meas - 1.0
+        return Score(comp.gap, comp.crit_gap, comp.crit_err, rel, (comp, recs))
+
+    def thresholds(self, scores: Sequence[Score]) -> Thresholds:
+        comps = [s.detail[0] for s in scores]
+        _, band_floor = noise.aggregate_floor(noise.floor_matrix(comps))
+        with np.errstate(all="ignore"):
+            cf = np.nanmin(np.array([c.crit_floor for c in comps]), axis=0)
+        crit_floor = float(np.nanmean(np.sqrt(np.nanmean(cf ** 2, axis=1)))) if cf.size else float("nan")
+        return Thresholds(band_floor, crit_floor, threshold(band_floor), threshold(crit_floor))
+
+
+# ------------------------------------------------------------------ the diagnosis of measured runs
+
+def diagnose(runs_dir, nominal: PlantParams, holdout, singles, progress: bool, workers, budget: fitmod.Budget,
+             self_holdout: str, max_components: int) -> tuple[dict, dict, "object"]:
+    """Read, locate, search, judge: the result document (without the input block),
+    the report's plot data and the search result."""
+    import time
+
+    from . import search as searchmod
+    from . import verdict as verdictmod
+    from . import where
+    from .words import crit, r, rl, round_params, round_tree, sig
+
+    t0 = time.perf_counter()
+    runs = read_runs(runs_dir, "RUNS_DIR")
+    hold_runs = read_runs(holdout, "--holdout") if holdout is not None else None
+    if hold_runs is not None:
+        check_disjoint(runs, hold_runs, "--holdout")
+    rds = [gap.prepare(run) for run in runs]
+    hrds = [gap.prepare(run) for run in hold_runs] if hold_runs is not None else None
+    study = RunsStudy(nominal, rds, hrds, self_holdout)
+    if hold_runs is not None:
+        study.method = f"holdout folder: {holdout}"
+    t_read = time.perf_counter()
+
+    t_fit0 = time.perf_counter()
+    res = searchmod.search(study, singles, budget, workers, progress, max_components=max_components)
+    t_fit = time.perf_counter() - t_fit0
+    verdict = verdictmod.build(res, "runs")
+    th = res.thresholds
+
+    # ---- the nominal and the final model on every RUNS_DIR run (where, per-run tables, plots)
+    nom_recs = gap.replay_records([nominal] * len(rds), rds)
+    nom_all = gap.compare(rds, nom_recs)
+    best = res.best
+    final_params = best.params(nominal, len(study.problems) - 1) if best is not None else nominal
+    fin_all = gap.compare(rds, gap.replay_records([final_params] * len(rds), rds), with_criteria=False)
+    all_floor_bands = noise.floor_matrix([nom_all, fin_all])
+    all_floor_runs, all_floor = noise.aggregate_floor(all_floor_bands)
+
+    prof, prof_floor = where.band_profile(nom_all.band_abs, all_floor_bands)
+    lo, hi = where.locate_band(prof, prof_floor)
+    worst_runs = where.locate_runs(nom_all.names, nom_all.run_gap, all_floor_runs)
+    ctrl, groups = where.locate_controller([rd.controller for rd in rds], nom_all.run_gap, all_floor_runs)
+    time_s, time_info = where.locate_time(rds, [rec[:, 0] for rec in nom_recs])
+    signed = float(np.nanmean(nom_all.band_signed[:, lo:hi + 1]))
+    where_doc = {"band_hz": [gap.nominal_centre(lo), gap.nominal_centre(hi)], "runs": worst_runs,
+                 "controller": ctrl, "time_s": time_s,
+                 "summary": where_words(signed, lo, hi, ctrl, worst_runs, nom_all.gap, all_floor, time_s),
+                 "band_edges_hz": [r(gap.EDGES[lo, 0], 3), r(gap.EDGES[hi, 1], 3)],
+                 "band_regions_hz": [[gap.nominal_centre(a), gap.nominal_centre(b)]
+                                     for a, b in where.band_regions(prof, prof_floor)],
+                 "mean_signed_db": r(signed), "controller_groups": round_tree(groups),
+                 "time_windows": round_tree(time_info)}
+
+    # ---- candidates: every single candidate, best held-out band gap first
+    cands = []
+    for f in sorted(res.singles, key=lambda f: (f.score.band, f.label)):
+        c = f.model[0]
+        fin = f.final
+        doc = {"effect": c.label, "kind": c.kind, "params": round_params(fin["params"]),
+               "fit_gap_db": r(float(np.mean(gap.compare([rds[i] for i in study.fit_idx],
+                                                          gap.replay_records([f.params(nominal, len(f.fits) - 1)]
+                                                                             * len(study.fit_idx),
+                                                                             [rds[i] for i in study.fit_idx]),
+                                                          with_criteria=False).run_gap))),
+               "holdout_gap_db": r(f.score.band), "holdout_criteria_gap_db": r(f.score.crit),
+               "params_sd": {k: sig(v) for k, v in fin["sd"].items()}, "at_bound": fin["at_bound"],
+               "evaluations": int(sum(x["n_eval"] for x in f.fits))}
+        if study.has_final:
+            doc["fold_params"] = [round_params(x["params"]) for x in f.fits[:-1]]
+        cands.append(doc)
+    steps = [[{"model": f.label, "holdout_gap_db": r(f.score.band), "holdout_criteria_gap_db": r(f.score.crit),
+               "passed": bool(ok)} for f, ok in step] for step in res.steps]
+
+    fin_score = best.score if best is not None else res.nominal
+    nom_hold, aug_hold = res.nominal.detail[0], fin_score.detail[0]
+    holdout_rows = []
+    for i, rd in enumerate(study.held):
+        m = gap.measured_criteria(rd)
+        holdout_rows.append({"run": rd.name, "measured": crit(m), "nominal": crit(nom_hold.criteria[i]),
+                             "augmented": crit(aug_hold.criteria[i]),
+                             "gap_nominal_db": r(nom_hold.run_gap[i]), "gap_augmented_db": r(aug_hold.run_gap[i])})
+    per_run = []
+    for i, rd in enumerate(rds):
+        m, c = gap.measured_criteria(rd), nom_all.criteria[i]
+        per_run.append({"run": rd.name, "controller": rd.controller, "load_kg": rd.load_kg,
+                        "rms_ms2": r(rd.rms_base), "fit": i in study.fit_idx, "gap_db": r(nom_all.run_gap[i]),
+                        "floor_db": r(all_floor_runs[i]), "measured": crit(m), "nominal": crit(c),
+                        "tfe_err": r(c["tfe"] / m["tfe"] - 1.0), "s_tx_err": r(c["s_tx_mm"] / m["s_tx_mm"] - 1.0)})
+    hold_floor_bands = noise.floor_matrix([s.detail[0] for s in [res.nominal] + [f.score for f in res.singles]])
+    result = {
+        "where": where_doc,
+        "candidates": cands,
+        "verdict": verdict,
+        "steps": steps,
+        "holdout": holdout_rows,
+        "augmented_effect": "+".join(c.label for c in best.model) if best is not None else "none",
+        "holdout_method": study.method,
+        "holdout_runs": [rd.name for rd in study.held],
+        "fit_runs": [rds[i].name for i in study.fit_idx],
+        "gap": {"definition": "Welch H1 (Hann, %g s segments, 50 %% overlap, first %g s dropped) of measurement and "
+                              "model on the same segments; mean |20 log10(T_model/T_meas)| over the excited bins of "
+                              "each one-third-octave band 0.5-10 Hz; RMS over bands; mean over runs. Criteria gap: "
+                              "RMS of the dB errors of TFE and s_tx (x_rel low-passed at %g Hz on both sides), mean "
+                              "over runs" % (gap.SEG_S, gap.SKIP_S, criteria.LP_HZ),
+                "gap_db": r(nom_all.gap), "criteria_gap_db": r(nom_all.crit_gap), "noise_floor_db": r(all_floor),
+                "tfe_err_mean_abs": r(float(np.mean([abs(x["tfe_err"]) for x in per_run]))),
+                "s_tx_err_mean_abs": r(float(np.mean([abs(x["s_tx_err"]) for x in per_run]))),
+                "bands": {"centres_hz": list(gap.NOMINAL), "nominal_gap_db": rl(prof),
+                          "noise_floor_db": rl(prof_floor),
+                          "best_candidate_gap_db": rl(np.nanmean(fin_all.band_abs, axis=0)),
+                          "holdout_nominal_db": rl(np.nanmean(nom_hold.band_abs, axis=0)),
+                          "holdout_best_db": rl(np.nanmean(aug_hold.band_abs, axis=0)),
+                          "holdout_floor_db": rl(np.nanmean(hold_floor_bands, axis=0))},
+                "runs": per_run},
+        "noise": {"method": "bands: delete-one-segment jackknife of the paired per-bin dB error, as expected |error| "
+                            "(sd x sqrt(2/pi)), smallest over the nominal and the single candidates, aggregated like "
+                            "the gap; criteria: delete-one-block (10 s) jackknife of the paired dB error, with the "
+                            "sensors' noise bias (from each channel's level above 50 Hz) in quadrature",
+                  "holdout_db": r(th.band_floor), "holdout_criteria_db": r(th.crit_floor),
+                  "fit_runs_db": r(all_floor), "threshold_db": r(th.band), "criteria_threshold_db": r(th.crit)},
+        "fit": {"budget": budget.as_dict(), "parameter_space": "unit box; log scale for ranges of a decade or more",
+                "search": "single candidates (effects in their template form, calibration keys), then compound "
+                          "models refitted together from the current optimum (at most 3 components), each "
+                          "accepted component's other forms; every fit: start design (even grid for one parameter, "
+                          "Latin hypercube otherwise), then least_squares (trf, bounded) from the best distinct "
+                          "starts, on band and criteria residuals",
+                "workers": fitmod.default_workers() if workers is None else int(workers)},
+        "timing": {"read_s": r(t_read - t0, 2), "fit_s": r(t_fit, 2), "diagnosis_s": r(time.perf_counter() - t0, 2)},
+    }
+    plots = {"kind": "runs", "held": study.held,
+             "held_T": {"nominal": nom_hold.T_model, "augmented": aug_hold.T_model},
+             "held_recs": {"nominal": res.nominal.detail[1], "augmented": fin_score.detail[1]},
+             "best": result["augmented_effect"]}
+    return result, plots, (res, study, final_params)
+
+
+def where_words(signed: float, lo: int, hi: int, ctrl: str, worst: list, g: float, floor: float, time_s) -> str:
+    from .words import ctrl_words, fmt_band
+
+    sense = "over-predicts" if signed > 0 else "under-predicts"
+    txt = (f"the model {sense} transmissibility at {fmt_band(gap.nominal_centre(lo), gap.nominal_centre(hi))} "
+           f"{ctrl_words(ctrl)} (gap {g:.2f} dB against a noise floor of {floor:.2f} dB; largest in "
+           f"{', '.join(worst)})")
+    if time_s:
+        txt += f"; the gap grows from {time_s[0]:g} s on"
+    if g <= 2 * floor:
+        txt += "; this is within what the measurement noise explains"
+    return txt
