@@ -3,12 +3,14 @@
     seat-env train --algo ppo|sac|td3 [--config configs/train/<algo>.yaml]
                    [--total-timesteps N] [--n-envs N] [--seed S] [--logdir DIR] [--name NAME]
                    [--set key=value ...]
+    seat-env train --resume RUN_DIR [--total-timesteps N]
     python -m agents.train ...        (the same)
 
 Writes ``<logdir>/<name>/``: TensorBoard event files (SB3's scalars plus
 ``physical/*``: TFE, s_tx and stop contacts per load and intensity from a
 periodic deterministic evaluation), ``checkpoints/*.zip``, ``final.zip`` and
-``train.json`` (config, timings, final evaluation). CPU only; reproducible under
+``train.json`` (config, timings, final evaluation), ``run.json`` (the resolved
+config, for ``--resume``) and, after Ctrl-C or SIGTERM, ``interrupted.zip``. CPU only; reproducible under
 ``--seed`` (one torch thread, seeded envs).
 """
 
@@ -24,12 +26,63 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from seat_env.atomic import check_target
+from seat_env.atomic import check_target, write_json
 from seat_env.config import load_config, merge, parse_overrides
 from seat_env.errors import InputError
 
 ALGOS = ("ppo", "sac", "td3")
 ROOT_RUNS = Path("runs")
+#: Top-level keys of a training config (a config file may add its own).
+TOP_KEYS = ("algo", "total_timesteps", "n_envs", "seed", "torch_threads", "policy", "policy_kwargs",
+            "policy_init_action", "rescale_actions", "obs_scale", "frame_stack", "env", "hyper", "eval",
+            "checkpoint_every", "checkpoint_every_s", "action_noise_std")
+EVAL_KEYS = ("every_steps", "loads", "rms", "duration_s", "seed")
+#: The file a run folder keeps its resolved config in, for --resume.
+RUN_FILE = "run.json"
+#: Exit codes of an interrupted run (128 + signal number, as a shell reports them).
+SIGNAL_EXIT = {"SIGINT": 130, "SIGTERM": 143}
+
+
+def _valid_keys(section: str | None, algo: str, base: dict) -> set[str] | None:
+    """Keys allowed in ``section`` of the config (None: free-form below this level)."""
+    if section is None:
+        return set(TOP_KEYS) | set(base)
+    have = set(base.get(section, {}) or {}) if isinstance(base.get(section), dict) else set()
+    if section == "eval":
+        return set(EVAL_KEYS) | have
+    if section == "env":
+        import inspect
+
+        from seat_env.env import SeatSuspensionEnv
+
+        return set(inspect.signature(SeatSuspensionEnv.__init__).parameters) - {"self"} | have
+    if section in ("hyper", "policy_kwargs"):
+        import inspect
+
+        from stable_baselines3 import PPO, SAC, TD3
+
+        cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+        if section == "policy_kwargs":
+            cls = cls.policy_aliases["MlpPolicy"]
+        skip = {"self", "policy", "env", "observation_space", "action_space", "lr_schedule", "seed", "device",
+                "verbose", "tensorboard_log", "policy_kwargs", "_init_setup_model"}
+        return set(inspect.signature(cls.__init__).parameters) - skip | have
+    return None
+
+
+def check_override_keys(overrides: dict, algo: str, base: dict, prefix: str = "", section: str | None = None) -> None:
+    """Refuse a ``--set`` key the config does not have, naming the nearest valid keys."""
+    import difflib
+
+    valid = _valid_keys(section, algo, base) if not prefix or section is not None else None
+    for key, value in overrides.items():
+        name = f"{prefix}{key}"
+        if valid is not None and key not in valid:
+            near = difflib.get_close_matches(str(key), sorted(valid), n=3, cutoff=0.5)
+            hint = f"nearest: {', '.join(near)}" if near else f"valid: {', '.join(sorted(valid))}"
+            raise InputError(f"--set {name}: unknown key {key!r}{' in ' + prefix[:-1] if prefix else ''} ({hint})")
+        if isinstance(value, dict) and not prefix and key in ("env", "hyper", "eval", "policy_kwargs"):
+            check_override_keys(value, algo, base, prefix=f"{name}.", section=key)
 
 
 def load_train_config(algo: str, config: str | None = None, overrides: Sequence[str] | None = None) -> dict:
@@ -38,7 +91,9 @@ def load_train_config(algo: str, config: str | None = None, overrides: Sequence[
     cfg = load_config("train", config or algo)
     if not isinstance(cfg, dict):
         raise InputError(f"{config or algo}: a training config must be a mapping")
-    cfg = merge(cfg, parse_overrides(list(overrides or [])))
+    over = parse_overrides(list(overrides or []))
+    check_override_keys(over, algo, cfg)
+    cfg = merge(cfg, over)
     if cfg.get("algo", algo) != algo:
         raise InputError(f"config is for {cfg.get('algo')!r}, not {algo!r}")
     cfg["algo"] = algo
@@ -119,23 +174,41 @@ def evaluate_policy_batch(model, cfg: dict, loads, rms_values, duration_s: float
 def train(algo: str, config: str | None = None, overrides: Sequence[str] | None = None,
           total_timesteps: int | None = None, n_envs: int | None = None, seed: int | None = None,
           logdir: str | None = None, name: str | None = None, progress: bool = True,
-          callbacks: Sequence[Any] = (), init_model: str | Path | None = None) -> dict:
+          callbacks: Sequence[Any] = (), init_model: str | Path | None = None,
+          resume: str | Path | None = None) -> dict:
     """Train and write ``run_dir``; returns the ``train.json`` record.
 
     ``callbacks``: further SB3 callbacks (e.g. the sweep's reporting to Ray Tune).
     ``init_model``: an SB3 zip saved by this function (``save_policy``) to continue
-    from: its weights, optimiser and timestep count, up to ``total_timesteps``."""
-    cfg = load_train_config(algo, config, overrides)
-    total = int(total_timesteps if total_timesteps is not None else cfg["total_timesteps"])
-    n_envs = int(n_envs if n_envs is not None else cfg.get("n_envs", 8))
-    seed = int(seed if seed is not None else cfg.get("seed", 0))
+    from: its weights, optimiser and timestep count, up to ``total_timesteps``.
+    ``resume``: a run folder to continue in place (``seat-env train --resume``): its
+    config, its latest model (``interrupted.zip`` or a checkpoint), the same
+    TensorBoard run and evaluation schedule; ``algo`` and ``config`` are ignored.
+
+    On SIGINT or SIGTERM the model is saved to ``interrupted.zip`` and the
+    TensorBoard file closed; the record then has ``interrupted`` (the signal's
+    name). Checkpoints come every ``checkpoint_every`` steps and every
+    ``checkpoint_every_s`` seconds of wall time."""
+    if resume is not None:
+        run_dir = Path(resume)
+        saved = read_run_file(run_dir)
+        algo, cfg = saved["algo"], saved["config"]
+        init_model = latest_model(run_dir)
+        total = int(total_timesteps if total_timesteps is not None else saved["total_timesteps"])
+        n_envs, seed, run_name = int(saved["n_envs"]), int(saved["seed"]), str(saved["name"])
+    else:
+        cfg = load_train_config(algo, config, overrides)
+        total = int(total_timesteps if total_timesteps is not None else cfg["total_timesteps"])
+        n_envs = int(n_envs if n_envs is not None else cfg.get("n_envs", 8))
+        seed = int(seed if seed is not None else cfg.get("seed", 0))
+        run_name = name or f"{algo}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+        run_dir = Path(logdir) if logdir else ROOT_RUNS / run_name
     if total <= 0 or n_envs <= 0:
         raise InputError("--total-timesteps and --n-envs must be positive")
-    run_name = name or f"{algo}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
-    run_dir = Path(logdir) if logdir else ROOT_RUNS / run_name
     check_target(run_dir, "--logdir", folder=True)
-    if run_dir.exists() and any(run_dir.iterdir()):
-        raise InputError(f"{run_dir}: log folder exists and is not empty (choose --name or --logdir)")
+    if resume is None and run_dir.exists() and any(run_dir.iterdir()):
+        raise InputError(f"{run_dir}: log folder exists and is not empty (choose --name or --logdir, or "
+                         f"--resume {run_dir})")
 
     import torch
     from stable_baselines3 import PPO, SAC, TD3
@@ -144,7 +217,6 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
 
     torch.set_num_threads(int(cfg.get("torch_threads", 1)))
     vec = make_vec_env(cfg, n_envs, seed)
-    run_dir.mkdir(parents=True, exist_ok=True)
     kwargs: dict[str, Any] = dict(cfg.get("hyper", {}))
     if algo == "td3":
         std = float(cfg.get("action_noise_std", 0.2))
@@ -153,12 +225,23 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
     if algo != "ppo":
         policy_kwargs.pop("log_std_init", None)
     model_cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
-    if init_model is not None:
-        model = model_cls.load(str(init_model), env=vec, device="cpu", tensorboard_log=str(run_dir))
-    else:
-        model = model_cls(cfg.get("policy", "MlpPolicy"), vec, seed=seed, device="cpu", verbose=0,
-                          tensorboard_log=str(run_dir), policy_kwargs=policy_kwargs, **kwargs)
+    try:
+        if init_model is not None:
+            model = model_cls.load(str(init_model), env=vec, device="cpu", tensorboard_log=str(run_dir))
+        else:
+            model = model_cls(cfg.get("policy", "MlpPolicy"), vec, seed=seed, device="cpu", verbose=0,
+                              tensorboard_log=str(run_dir), policy_kwargs=policy_kwargs, **kwargs)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"training config: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") \
+            from None
     start = int(model.num_timesteps)
+    if start >= total:
+        raise InputError(f"{run_dir}: already trained for {start} steps; give --total-timesteps above that "
+                         "to train longer")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    if resume is None:
+        write_json(run_dir / RUN_FILE, {"algo": algo, "name": run_name, "total_timesteps": total,
+                                         "n_envs": n_envs, "seed": seed, "config": cfg})
     if init_model is None and algo == "ppo" and cfg.get("policy_init_action") is not None:
         # start from a chosen voltage (in [-1, 1] units), e.g. -1 = u_min: the passive seat
         with torch.no_grad():
@@ -189,19 +272,22 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
             super().__init__()
             self.every = int(ev.get("every_steps", 100_000))
             self.ck_every = int(cfg.get("checkpoint_every", 250_000))
+            self.ck_every_s = float(cfg.get("checkpoint_every_s", 600.0))
             self.next_eval = (start // self.every + 1) * self.every
             self.next_ck = (start // self.ck_every + 1) * self.ck_every
+            self.last_ck_time = time.monotonic()
             self.history: list[dict] = []
 
         def _on_step(self):
             if self.num_timesteps >= self.next_eval:
                 self.next_eval += self.every
                 self.evaluate()
-            if self.num_timesteps >= self.next_ck:
-                self.next_ck += self.ck_every
+            if self.num_timesteps >= self.next_ck or time.monotonic() - self.last_ck_time >= self.ck_every_s:
+                self.next_ck = (self.num_timesteps // self.ck_every + 1) * self.ck_every
+                self.last_ck_time = time.monotonic()
                 save_policy(self.model, run_dir / "checkpoints" / f"step-{self.num_timesteps}.zip", cfg, vec,
                             self.num_timesteps, seed)
-            return True
+            return stop.signal is None
 
         def evaluate(self):
             rows = evaluate_policy_batch(self.model, cfg, ev.get("loads", [55.0, 90.0]),
@@ -216,20 +302,100 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
             self.logger.dump(self.num_timesteps)
             self.history.append({"timesteps": int(self.num_timesteps), "rows": rows})
 
+    stop = StopOnSignal()
     evaluator = PhysicalEval()
     t0 = time.perf_counter()
-    model.learn(total_timesteps=max(total - start, 1), callback=CallbackList([Progress(), evaluator, *callbacks]),
-                tb_log_name="tb", reset_num_timesteps=init_model is None, progress_bar=False)
+    with stop:
+        model.learn(total_timesteps=max(total - start, 1),
+                    callback=CallbackList([Progress(), evaluator, *callbacks]), tb_log_name="tb",
+                    reset_num_timesteps=init_model is None, progress_bar=False)
+        if stop.signal is not None:
+            path = run_dir / "interrupted.zip"
+            save_policy(model, path, cfg, vec, model.num_timesteps, seed)
+            model.logger.close()
+            return {"algo": algo, "name": run_name, "run_dir": str(run_dir), "interrupted": stop.signal,
+                    "timesteps": int(model.num_timesteps), "total_timesteps": total, "model": str(path),
+                    "evaluations": evaluator.history}
     wall = time.perf_counter() - t0
     final = run_dir / "final.zip"
     save_policy(model, final, cfg, vec, total, seed, extra={"wall_s": round(wall, 1)})
     evaluator.evaluate()
+    model.logger.close()
     record = {"algo": algo, "name": run_name, "run_dir": str(run_dir), "final_model": str(final),
               "total_timesteps": total, "n_envs": n_envs, "seed": seed, "wall_s": round(wall, 1),
               "steps_per_s": round(total / wall, 1), "config": meta_base["cfg"],
               "evaluations": evaluator.history}
-    (run_dir / "train.json").write_text(json.dumps(record, indent=2) + "\n")
+    write_json(run_dir / "train.json", record)
     return record
+
+
+class StopOnSignal:
+    """While active (a ``with`` block in the main thread), SIGINT and SIGTERM ask the
+    training to stop at its next step (``signal`` holds the name); a second signal
+    interrupts at once."""
+
+    def __init__(self):
+        self.signal: str | None = None
+        self._old: dict[int, Any] = {}
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame):
+        import signal
+
+        if self.signal is not None:
+            self.__exit__()
+            raise KeyboardInterrupt
+        self.signal = signal.Signals(signum).name
+
+    def __exit__(self, *exc):
+        import signal
+
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
+
+
+def read_run_file(run_dir: Path) -> dict[str, Any]:
+    """The resolved config a run folder was started with (``run.json``)."""
+    path = Path(run_dir) / RUN_FILE
+    if not Path(run_dir).is_dir():
+        raise InputError(f"{run_dir}: --resume needs a run folder written by seat-env train")
+    try:
+        saved = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{run_dir}: no {RUN_FILE}; not a run folder of seat-env train") from None
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise InputError(f"{path}: not valid JSON") from None
+    need = ("algo", "name", "total_timesteps", "n_envs", "seed", "config")
+    if not isinstance(saved, dict) or any(k not in saved for k in need) or saved["algo"] not in ALGOS:
+        raise InputError(f"{path}: lacks {', '.join(need)}")
+    return saved
+
+
+def latest_model(run_dir: Path) -> Path:
+    """The model of ``run_dir`` with the most timesteps: ``final.zip``, ``interrupted.zip``
+    or a checkpoint."""
+    from agents.policy import read_metadata
+
+    candidates = [Path(run_dir) / "final.zip", Path(run_dir) / "interrupted.zip",
+                  *sorted((Path(run_dir) / "checkpoints").glob("step-*.zip"))]
+    found = []
+    for path in candidates:
+        if path.is_file():
+            steps = read_metadata(path).get("timesteps")
+            if isinstance(steps, int):
+                found.append((steps, path))
+    if not found:
+        raise InputError(f"{run_dir}: nothing to resume from (no interrupted.zip and no checkpoints/step-*.zip)")
+    return max(found)[1]
 
 
 def save_policy(model, path: Path, cfg: dict, vec, timesteps: int, seed: int, extra: dict | None = None) -> None:
@@ -246,7 +412,8 @@ def save_policy(model, path: Path, cfg: dict, vec, timesteps: int, seed: int, ex
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--algo", choices=ALGOS, required=True)
+    p.add_argument("--algo", choices=ALGOS, help="algorithm (required unless --resume)")
+    p.add_argument("--resume", metavar="RUN_DIR", help="continue an interrupted or checkpointed run in place")
     p.add_argument("--config", help="training YAML (default configs/train/<algo>.yaml)")
     p.add_argument("--total-timesteps", type=int)
     p.add_argument("--n-envs", type=int)
@@ -265,8 +432,23 @@ def run_from_args(a: argparse.Namespace) -> int:
     if getattr(a, "plant", None):
         overrides.append(f"env.plant={a.plant}")
     a.overrides = overrides
-    rec = train(a.algo, a.config, a.overrides, a.total_timesteps, a.n_envs, a.seed, a.logdir, a.name,
-                progress=not a.no_progress)
+    if a.resume:
+        given = [o for o, v in (("--algo", a.algo), ("--config", a.config), ("--set", a.overrides),
+                                ("--n-envs", a.n_envs), ("--seed", a.seed), ("--logdir", a.logdir),
+                                ("--name", a.name)) if v]
+        if given:
+            raise InputError(f"--resume continues the run as it was started: {', '.join(given)} cannot change it "
+                             "(only --total-timesteps can)")
+        rec = train(None, total_timesteps=a.total_timesteps, progress=not a.no_progress, resume=a.resume)
+    elif not a.algo:
+        raise InputError("--algo is required (or --resume RUN_DIR)")
+    else:
+        rec = train(a.algo, a.config, a.overrides, a.total_timesteps, a.n_envs, a.seed, a.logdir, a.name,
+                    progress=not a.no_progress)
+    if rec.get("interrupted"):
+        print(f"seat-env: interrupted ({rec['interrupted']}) at step {rec['timesteps']} of {rec['total_timesteps']}; "
+              f"saved {rec['model']}; continue with: seat-env train --resume {rec['run_dir']}", file=sys.stderr)
+        return SIGNAL_EXIT.get(rec["interrupted"], 130)
     print(f"trained {rec['algo']} for {rec['total_timesteps']} steps in {rec['wall_s']:.0f} s "
           f"({rec['steps_per_s']:.0f} steps/s); model {rec['final_model']}; TensorBoard: "
           f"tensorboard --logdir {rec['run_dir']}")
