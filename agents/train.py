@@ -129,7 +129,9 @@ def evaluate_policy_batch(model, cfg: dict, loads, rms_values, duration_s: float
     from seat_env.simulate import ST_N, ST_SUM_AW2, W_OBS, W_ST
     from seat_env.vector import SeatSuspensionVectorEnv
 
-    from agents.evaluate import excitation_seed_for
+    from seat_env._agents import agents_module
+
+    excitation_seed_for = agents_module("evaluate").excitation_seed_for
 
     conds = [(float(m), float(r)) for m in loads for r in rms_values]
     env_kw = dict(cfg.get("env", {}))
@@ -383,8 +385,9 @@ def read_run_file(run_dir: Path) -> dict[str, Any]:
 def latest_model(run_dir: Path) -> Path:
     """The model of ``run_dir`` with the most timesteps: ``final.zip``, ``interrupted.zip``
     or a checkpoint."""
-    from agents.policy import read_metadata
+    from seat_env._agents import agents_module
 
+    read_metadata = agents_module("policy").read_metadata
     candidates = [Path(run_dir) / "final.zip", Path(run_dir) / "interrupted.zip",
                   *sorted((Path(run_dir) / "checkpoints").glob("step-*.zip"))]
     found = []
@@ -399,7 +402,10 @@ def latest_model(run_dir: Path) -> Path:
 
 
 def save_policy(model, path: Path, cfg: dict, vec, timesteps: int, seed: int, extra: dict | None = None) -> None:
-    from agents.policy import model_description, write_metadata
+    from seat_env._agents import agents_module
+
+    policy = agents_module("policy")
+    model_description, write_metadata = policy.model_description, policy.write_metadata
 
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.zip")

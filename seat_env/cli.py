@@ -190,8 +190,9 @@ def cmd_benchmark(a: argparse.Namespace) -> int:
 
 
 def cmd_evaluate(a: argparse.Namespace) -> int:
-    from agents.base import load_agent
-    from agents.evaluate import evaluate
+    from ._agents import agents_module
+
+    load_agent, evaluate = agents_module("base").load_agent, agents_module("evaluate").evaluate
 
     check_target(a.json, "--json")
     effects = _effects(a.effect)
@@ -252,9 +253,9 @@ def cmd_calibrate(a: argparse.Namespace) -> int:
 
 
 def cmd_train(a: argparse.Namespace) -> int:
-    from agents.train import run_from_args
+    from ._agents import agents_module
 
-    return run_from_args(a)
+    return agents_module("train").run_from_args(a)
 
 
 def cmd_demo(a: argparse.Namespace) -> int:
@@ -383,9 +384,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("train", help="train an RL damper policy (Stable-Baselines3)",
                        description="Train PPO, SAC or TD3 on the native vector env; TensorBoard logs, "
                                    "checkpoints and the final model under runs/<name>/.")
-    from agents.train import add_arguments
+    from ._agents import agents_module
 
-    add_arguments(p)
+    agents_module("train").add_arguments(p)
     p.set_defaults(func=cmd_train)
 
     from .damper_fit import add_parser as add_fit_damper

@@ -74,16 +74,16 @@ def run_controller_benchmark(policy: str | None = None, plant: str = "paper", se
                              duration_s: float | None = None, plot: str | None = None,
                              loads: Sequence[float] = FRONT_LOADS, rms_values: Sequence[float] = FRONT_RMS,
                              progress: bool = True) -> dict[str, Any]:
-    from agents.evaluate import run_episode
+    from .._agents import agents_module
+
+    run_episode = agents_module("evaluate").run_episode
 
     seeds = list(seeds or FRONT_SEEDS)
     duration_s = float(duration_s or FRONT_DURATION_S)
     params = load_params(plant)
     agent = None
     if policy:
-        from agents.base import load_agent
-
-        agent = load_agent(policy, params)
+        agent = agents_module("base").load_agent(policy, params)
     env_kwargs = {"plant": params, "episode_s": duration_s}
     exc, control_hz = _episode_excitations(env_kwargs, rms_values, seeds)
     setup = Setup(fs=1000.0, control_hz=control_hz)

@@ -22,8 +22,9 @@ def _reporter(spec: dict, cfg: dict, front: dict, seed: int, state: dict):
     from ray import tune
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from agents.policy import PolicyAgent
-    from agents.train import save_policy
+    from .._agents import agents_module
+
+    PolicyAgent, save_policy = agents_module("policy").PolicyAgent, agents_module("train").save_policy
 
     from .validation import score, tune_metrics
 
@@ -75,7 +76,9 @@ def run_trial(config: dict[str, Any], spec: dict[str, Any], front: dict[str, Any
     import seat_env  # noqa: F401  registers SeatSuspension-v0 in this worker process
     from ray import tune
 
-    from agents.train import load_train_config, train
+    from .._agents import agents_module
+
+    load_train_config, train = agents_module("train").load_train_config, agents_module("train").train
 
     from .spec import override_strings
 
