@@ -279,3 +279,44 @@ def test_a_killed_driver_resumes_only_the_unfinished_trials(tmp_path):
     assert reports(first) == before  # the finished trial did not run again
     assert by_dir[first.name]["attempts"] == 1 and not (first / "train-2").exists()
     assert by_dir[second.name]["attempts"] == 2 and by_dir[second.name]["restored_from"] > 0
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("ray")
+def test_ctrl_c_leaves_unfinished_trials_that_resume_continues(tmp_path):
+    cfg = tiny_config(tmp_path, 16384)
+    out = tmp_path / "out"
+    proc = subprocess.Popen(sweep_cmd(cfg, out, "--num-cpus", "2"), env=env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        wait_for(lambda: sum(len(reports(d)) for d in trial_dirs(out)) >= 3, 240, proc)
+        os.kill(proc.pid, signal.SIGINT)
+        _, stderr = proc.communicate(timeout=120)
+    finally:
+        kill_session(proc)
+    assert proc.returncode == 130 and "--resume" in stderr.strip().splitlines()[-1]
+    rows, _ = read_results(out)
+    assert {r["status"] for r in rows} == {"unfinished"}
+    res = subprocess.run(sweep_cmd(cfg, out, "--num-cpus", "2", "--resume"), capture_output=True, text=True,
+                         env=env(), timeout=400)
+    assert res.returncode == 0, res.stderr[-2000:]
+    record = assert_all_done_once(out, 2)
+    assert all(t["attempts"] == 2 and t["restored_from"] > 0 for t in record["trials"])
+
+
+def test_search_space_and_scheduler_are_tunes_own():
+    from ray import tune
+    from ray.tune.schedulers import ASHAScheduler
+
+    from seat_env.sweep.driver import _scheduler, _space
+
+    spec = {"first_seed": 3, "trials": 2, "total_timesteps": 9000, "eval_every": 1000,
+            "space": {"hyper.learning_rate": {"loguniform": [1e-4, 1e-3]}, "env.stop_penalty": {"grid": [0.5, 1]}},
+            "scheduler": {"asha": {"grace_steps": 2000, "reduction_factor": 2}}}
+    space = _space(spec, tune)
+    assert space["seed"] == tune.grid_search([3, 4])
+    assert space["set"]["env.stop_penalty"] == tune.grid_search([0.5, 1])
+    assert isinstance(space["set"]["hyper.learning_rate"], tune.search.sample.Float)
+    sch = _scheduler(spec)
+    assert isinstance(sch, ASHAScheduler) and sch._max_t == 9000 and sch._time_attr == "timesteps"
+    assert _scheduler({**spec, "scheduler": None}) is None

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import shlex
 import sys
 from pathlib import Path
@@ -24,6 +25,18 @@ from ..errors import InputError
 MISSING_RAY = 'seat-env sweep needs Ray Tune: pip install -c constraints.txt "seat-env[sweep]"'
 EXPERIMENT = "tune"
 DEFAULT_ROOT = Path("runs") / "sweeps"
+
+
+class _Interruption(logging.Handler):
+    """Catches Tune's warning that a run stopped on Ctrl-C with its state saved
+    (the returned trials look ended either way)."""
+
+    def __init__(self):
+        super().__init__(logging.WARNING)
+        self.seen = False
+
+    def emit(self, record):
+        self.seen = self.seen or "has been interrupted" in record.getMessage()
 
 
 def require_ray() -> None:
@@ -116,7 +129,7 @@ def run_sweep(config: str, trials: int | None = None, total_timesteps: int | Non
 
     from .results import format_summary, rows_from_grid, write_outputs
 
-    init = dict(include_dashboard=False, log_to_driver=progress, logging_level="ERROR")
+    init = dict(include_dashboard=False, log_to_driver=False, logging_level="ERROR")
     if address:
         ray.init(address=address, **init)
     else:
@@ -136,10 +149,21 @@ def run_sweep(config: str, trials: int | None = None, total_timesteps: int | Non
                 run_config=tune.RunConfig(name=EXPERIMENT, storage_path=str(out_dir), verbose=1 if progress else 0,
                                           failure_config=tune.FailureConfig(max_failures=spec["max_failures"]),
                                           checkpoint_config=tune.CheckpointConfig(num_to_keep=2)))
-        grid = tuner.fit()
-        rows = rows_from_grid(grid)
+        watch = _Interruption()
+        tune_log = logging.getLogger("ray.tune.tune")
+        level, propagate = tune_log.level, tune_log.propagate
+        tune_log.setLevel(logging.WARNING)
+        tune_log.propagate = False
+        tune_log.addHandler(watch)
+        try:
+            grid = tuner.fit()
+        finally:
+            tune_log.removeHandler(watch)
+            tune_log.setLevel(level)
+            tune_log.propagate = propagate
+        ended = grid.num_terminated + grid.num_errors == len(grid) and not watch.seen
+        rows = rows_from_grid(grid, ended=ended, early_stopping=spec["scheduler"] is not None)
         record = write_outputs(out_dir, rows, spec, front, command)
-        ended = grid.num_terminated + grid.num_errors == len(grid)
     finally:
         ray.shutdown()
     record["summary_table"] = format_summary(record["summary"], front)

@@ -23,16 +23,17 @@ def setting_key(values: dict[str, Any]) -> str:
     return " ".join(f"{k}={json.dumps(v)}" for k, v in sorted(values.items())) or "shipped"
 
 
-def rows_from_grid(grid) -> list[dict[str, Any]]:
-    """One row per trial of a Tune ``ResultGrid``: config, seed, status, final
-    metrics, margins at each point, the evaluation history, wall time."""
-    ended = grid.num_terminated + grid.num_errors == len(grid)
+def rows_from_grid(grid, ended: bool, early_stopping: bool) -> list[dict[str, Any]]:
+    """One row per trial of a Tune ``ResultGrid``: config, seed, status (``done``,
+    ``error``, ``stopped`` early by the scheduler, or ``unfinished`` when the run
+    was interrupted), final metrics, margins at each point, the evaluation history,
+    wall time."""
     rows = []
     for res in grid:
         m = dict(res.metrics or {})
         cfg = res.config or {}
         status = ("error" if res.error else STATUS_DONE if m.get("finished") else
-                  "stopped" if ended else "unfinished")
+                  "stopped" if ended and early_stopping else "unfinished")
         hist = []
         df = res.metrics_dataframe
         if df is not None and "timesteps" in df:
