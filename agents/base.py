@@ -33,7 +33,8 @@ class Agent:
 
 def load_agent(spec: str, params=None, **settings) -> Agent:
     """``constant``, ``skyhook``, ``guard`` (settings as keyword arguments, defaults
-    from the model preset ``params``) or the path of an SB3 policy ``.zip``."""
+    from the model preset ``params``), the path of an SB3 policy ``.zip`` or of a
+    folder written by ``seat-env export-policy``."""
     from seat_env.params import load_params
 
     from .constant import ConstantVoltageAgent
@@ -51,10 +52,15 @@ def load_agent(spec: str, params=None, **settings) -> Agent:
                                             on_skyhook=settings.get("on_skyhook", False),
                                             g_sky=settings.get("g_sky"))
     path = Path(spec)
+    if path.is_dir():
+        from .policy import OnnxAgent
+
+        return OnnxAgent(path)
     if path.suffix == ".zip":
         if not path.is_file():
             raise InputError(f"{spec}: no such policy file")
         from .policy import PolicyAgent
 
         return PolicyAgent.load(path)
-    raise InputError(f"unknown agent {spec!r} (use constant, skyhook, guard or a policy .zip)")
+    raise InputError(f"unknown agent {spec!r} (use constant, skyhook, guard, a policy .zip or an exported "
+                     "policy folder)")

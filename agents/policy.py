@@ -170,6 +170,33 @@ class PolicyAgent(Agent):
                 "frame_stack": int(self.meta.get("frame_stack", 1))}
 
 
+class OnnxAgent(Agent):
+    """An exported policy (:class:`seat_env.deploy.OnnxPolicy`) as an agent."""
+
+    name = "onnx"
+
+    def __init__(self, folder: str | Path):
+        from seat_env.deploy import OnnxPolicy
+
+        self.policy = OnnxPolicy(folder)
+        self.path = str(folder)
+
+    def reset(self) -> None:
+        self.policy.reset()
+
+    def wrap_env(self, env):
+        return _ResetHistory(env, self) if self.policy.frame_stack > 1 else env
+
+    def act(self, obs):
+        return self.policy.act(obs)
+
+    def describe(self):
+        src = self.policy.contract.get("source", {})
+        return {"agent": "onnx", "path": self.path, "algo": src.get("algo"), "timesteps": src.get("timesteps"),
+                "seed": src.get("seed"), "frame_stack": self.policy.frame_stack,
+                "sha256": self.policy.contract.get("sha256")}
+
+
 class _ResetHistory:
     """The env seen through a stateful agent: ``reset`` also clears its history."""
 

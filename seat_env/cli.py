@@ -189,6 +189,22 @@ def cmd_benchmark(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export_policy(a: argparse.Namespace) -> int:
+    from ._agents import agents_module
+    from .deploy import OnnxPolicy
+
+    export_policy = agents_module("export").export_policy
+
+    info = export_policy(a.policy, a.out)
+    us = OnnxPolicy(a.out).latency_us()
+    print(f"{a.out}/policy.onnx + policy.json: {info['input']['shape'][1]} inputs (frame stack "
+          f"{info['input']['frame_stack']}) -> volts in [{info['output']['range'][0]:g}, {info['output']['range'][1]:g}] "
+          f"at {info['control_hz']:g} Hz; max |ONNX - SB3| {info['check']['max_abs_error_v']:.1e} V over "
+          f"{info['check']['observations']} observations; sha256 {info['sha256'][:16]}...")
+    print(f"latency per action (OnnxPolicy.act, one thread, median of 20000): {us:.1f} us")
+    return 0
+
+
 def cmd_evaluate(a: argparse.Namespace) -> int:
     from ._agents import agents_module
 
@@ -342,13 +358,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--passive", default="passive", help="passive preset for table3-passive")
     p.add_argument("--seeds", type=_seeds, help="excitation seeds, e.g. 101-105")
     p.add_argument("--duration", type=_positive, help="seconds per run (default 120)")
-    p.add_argument("--policy", help="(controllers) an SB3 policy .zip to compare")
+    p.add_argument("--policy", help="(controllers) an SB3 policy .zip or an exported policy DIR to compare")
     p.add_argument("--plot", metavar="OUT.png", help="(controllers) TFE-versus-stroke plot")
     p.set_defaults(func=cmd_benchmark)
 
     p = sub.add_parser("evaluate", help="TFE, s_tx and reward of an agent",
                        description="Evaluate an agent on SeatSuspension-v0 at one load and several intensities.")
-    p.add_argument("--agent", required=True, help="constant | skyhook | guard | PATH.zip (SB3 policy)")
+    p.add_argument("--agent", required=True, help="constant | skyhook | guard | PATH.zip (SB3 policy) | "
+                                                  "DIR (seat-env export-policy)")
     p.add_argument("--u", type=_finite, help="voltage of --agent constant, V")
     p.add_argument("--g-sky", type=_non_negative, help="sky-hook gain, V s/m (default: the preset's)")
     p.add_argument("--x-guard", type=_positive, help="stroke-guard threshold, m")
@@ -398,6 +415,13 @@ def build_parser() -> argparse.ArgumentParser:
     from .sweep.driver import add_parser as add_sweep
 
     add_sweep(sub)
+
+    p = sub.add_parser("export-policy", help="export a policy to ONNX for a stand controller",
+                       description="Write DIR/policy.onnx (raw observation -> volts, deterministic actor) and "
+                                   "DIR/policy.json (the contract); run it with seat_env.deploy.OnnxPolicy.")
+    p.add_argument("policy", metavar="P.zip", help="a policy trained by seat-env train")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.set_defaults(func=cmd_export_policy)
 
     p = sub.add_parser("demo", help="simulate a run and print the paper benchmark",
                        description="The main job: simulate a sky-hook run, run the paper benchmark, print the table.")

@@ -86,10 +86,11 @@ def _commands(policy, tmp_path):
                      "--json", str(tmp_path / "e.json")],
         "benchmark controllers": ["benchmark", "controllers", "--policy", policy, "--seeds", "31001",
                                   "--duration", "3", "--json", str(tmp_path / "c.json")],
+        "export-policy": ["export-policy", policy, "--out", str(tmp_path / "export")],
     }
 
 
-@pytest.mark.parametrize("command", ["evaluate", "benchmark controllers"])
+@pytest.mark.parametrize("command", ["evaluate", "benchmark controllers", "export-policy"])
 def test_no_command_runs_code_from_a_policy_file(crafted, tmp_path, capsys, command):
     marker, z = crafted
     argv = _commands(str(z["data"]), tmp_path)[command]
