@@ -57,6 +57,23 @@ def _as_range(value: Range, name: str) -> tuple[float, float]:
     return lo, hi
 
 
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _real(value: Any, name: str, unit: str, minimum: float | None = None, strict: bool = False) -> float:
+    """A finite number (>= or, with ``strict``, > ``minimum``) or a one-line refusal."""
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool) \
+        and math.isfinite(value)
+    if ok and minimum is not None:
+        ok = value > minimum if strict else value >= minimum
+    if not ok:
+        bound = "" if minimum is None else f" {'>' if strict else '>='} {minimum:g}"
+        raise InputError(f"{name} must be a finite number{bound} in {unit}, got {_short(value)}")
+    return float(value)
+
+
 def _option_number(options: Mapping, key: str) -> float:
     value = options[key]
     try:
@@ -82,7 +99,7 @@ class SeatSuspensionEnv(gym.Env):
     **Action** ``Box(u_min, u_max, (1,))``: the damper control voltage in V, held
     over the control step. Values outside the box are clipped as the driver does
     (eq. 7), +-inf included, and counted in ``info["u_clipped"]``; NaN, or anything
-    but one number, raises ``ValueError``.
+    but one number, raises :class:`~seat_env.errors.InputError` (a ``ValueError``).
 
     **Observation** ``Box(6,)`` float32, the seat's sensors at the end of the step
     (table in :mod:`seat_env.sensors`): a_seat, a_base, x_rel, v_rel, v_abs
@@ -147,6 +164,14 @@ class SeatSuspensionEnv(gym.Env):
                  randomize: Mapping | None = None, record: bool = False, render_mode: str | None = None,
                  allow_out_of_range: bool = False):
         params = plant if isinstance(plant, PlantParams) else load_params(plant, allow_out_of_range)
+        if effects is not None and not (isinstance(effects, Mapping) and all(
+                isinstance(v, Mapping) or v is None for v in effects.values())):
+            raise InputError(f"effects must map an effect name to its parameters, got {_short(effects)}")
+        episode_s = _real(episode_s, "episode_s", "s")
+        stop_penalty = _real(stop_penalty, "stop_penalty", "(m/s^2)^2 per mm^2", minimum=0.0)
+        stroke_penalty = _real(stroke_penalty, "stroke_penalty", "(m/s^2)^2 per mm^2", minimum=0.0)
+        f_hp = _real(f_hp, "f_hp", "Hz", minimum=0.0, strict=True)
+        x_soft = None if x_soft is None else _real(x_soft, "x_soft", "m", minimum=0.0)
         self.params: PlantParams = apply_effects(params, effects)
         check_effect_ranges(self.params, "SeatSuspension-v0", allow_out_of_range)
         self.randomization = Randomization(randomize, params, effects)
@@ -238,7 +263,11 @@ class SeatSuspensionEnv(gym.Env):
             raise InputError(f"reset: rms_ms2 must be positive, got {options.get('rms_ms2')!r}")
         a_base = None
         if "a_base" in options:
-            a_base = np.array(options["a_base"], dtype=float)
+            try:
+                a_base = np.array(options["a_base"], dtype=float)
+            except (TypeError, ValueError):
+                raise InputError(f"reset: a_base must be a 1-D signal of numbers in m/s^2, got "
+                                 f"{_short(options['a_base'])}") from None
             if a_base.ndim != 1 or a_base.size < self.samples_per_step + 1 or not np.all(np.isfinite(a_base)):
                 raise InputError("reset: a_base must be a finite 1-D signal longer than one control step")
             rms = float(np.sqrt(np.mean(a_base ** 2)))
@@ -289,9 +318,10 @@ class SeatSuspensionEnv(gym.Env):
                 raise ValueError
             u = float(a.flat[0])
         except (TypeError, ValueError):
-            raise ValueError(f"SeatSuspension-v0.step: action must be one voltage in V, got {action!r}") from None
+            raise InputError(f"SeatSuspension-v0.step: action must be one voltage in V, got {_short(action)}") \
+                from None
         if u != u:
-            raise ValueError("SeatSuspension-v0.step: action is NaN (a voltage in V was expected)")
+            raise InputError("SeatSuspension-v0.step: action is NaN (a voltage in V was expected)")
         if self._steps_left <= 0:
             when = "before the first reset()" if self._steps_left < 0 else "after the episode ended; call reset()"
             raise RuntimeError(f"SeatSuspension-v0.step called {when}")

@@ -173,7 +173,8 @@ def params_from_mapping(data: Mapping[str, Any], source: str = "<mapping>", comp
         raise InputError(f"{source}: expected a flat mapping of plant parameters, got {type(data).__name__}")
     unknown = sorted(set(map(str, data)) - FIELD_NAMES)
     if unknown:
-        raise InputError(f"{source}: unknown plant parameter(s): {', '.join(unknown)}")
+        shown = ", ".join(k if k.isidentifier() else repr(k) for k in unknown[:5])
+        raise InputError(f"{source}: unknown plant parameter(s): {shown[:300]}")
     if complete:
         missing = [k for k in NOMINAL_KEYS if k not in data]
         if missing:
