@@ -287,7 +287,7 @@ def cmd_demo(a: argparse.Namespace) -> int:
     print("1. Simulating 60 s of the paper's seat (55 kg, sky-hook, 1.36 m/s^2) ...")
     run = simulate(params, 55.0, white_noise(1.36, 60.0, 1000.0, seed=7), Controller("skyhook"),
                    name="demo-skyhook-55kg")
-    stem = write_run(run, out)
+    stem = write_run(run, out, overwrite=True)  # the demo's own folder: a second make demo replaces it
     c = criteria(run.a_base, run.a_seat, run.x_rel, run.fs)
     print(f"   wrote {stem}.csv/.json: TFE {c.tfe:.3f}, s_tx {c.s_tx_mm:.1f} mm")
     print("2. The paper benchmark (Tables 2 and 3) ...")
