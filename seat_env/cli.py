@@ -80,6 +80,10 @@ def _seeds(text: str) -> list[int]:
     return out
 
 
+def _list(text: str | None, sep: str) -> list[str]:
+    return [t.strip() for t in (text or "").split(sep) if t.strip()]
+
+
 def _effects(items: Sequence[str] | None) -> dict[str, dict[str, float]]:
     from .plant.effects import parse_effect_spec
 
@@ -176,6 +180,19 @@ def cmd_benchmark(a: argparse.Namespace) -> int:
         result = run_paper_benchmark(a.plant, a.passive, a.seeds or BENCH_SEEDS,
                                      a.duration or BENCH_DURATION_S)
         print(format_table(result))
+    elif a.which == "robustness":
+        from .benchmark.robustness import format_robustness, plants_from, plot_robustness, run_robustness
+        from .params import load_params
+
+        if not a.policy:
+            raise InputError("benchmark robustness needs --policy (a policy .zip or an exported folder)")
+        if a.plot:
+            check_target(a.plot, "--plot")
+        plants = plants_from(load_params(a.plant), _list(a.plants, ","), _list(a.effects, ";"))
+        result = run_robustness(a.policy, plant=a.plant, plants=plants, seeds=a.seeds, duration_s=a.duration)
+        print(format_robustness(result))
+        if a.plot:
+            plot_robustness(result, a.plot)
     else:
         from .benchmark.controllers import format_front, run_controller_benchmark
 
@@ -349,17 +366,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace an existing run of the same name")
     p.set_defaults(func=cmd_replay)
 
-    p = sub.add_parser("benchmark", help="paper tables or the controller front",
+    p = sub.add_parser("benchmark", help="paper tables, the controller front, robustness on other plants",
                        description="paper: the model against Tables 2 and 3. controllers: the TFE-stroke front "
-                                   "of constant voltages, sky-hook gains, stroke guards and a policy.")
-    p.add_argument("which", choices=("paper", "controllers"))
+                                   "of constant voltages, sky-hook gains, stroke guards and a policy. robustness: "
+                                   "a policy's margin over that front recomputed on other plants.")
+    p.add_argument("which", choices=("paper", "controllers", "robustness"))
     p.add_argument("--json", metavar="OUT")
     p.add_argument("--plant", default="paper")
     p.add_argument("--passive", default="passive", help="passive preset for table3-passive")
     p.add_argument("--seeds", type=_seeds, help="excitation seeds, e.g. 101-105")
     p.add_argument("--duration", type=_positive, help="seconds per run (default 120)")
     p.add_argument("--policy", help="(controllers) an SB3 policy .zip or an exported policy DIR to compare")
-    p.add_argument("--plot", metavar="OUT.png", help="(controllers) TFE-versus-stroke plot")
+    p.add_argument("--plot", metavar="OUT.png", help="(controllers) TFE-versus-stroke plot; (robustness) margins")
+    p.add_argument("--plants", metavar="A.yaml,B.yaml", help="(robustness) plant files to test on, beside the nominal")
+    p.add_argument("--effects", metavar="SPEC;SPEC", help="(robustness) one plant per effect spec "
+                   "NAME:key=value,... (as simulate --effect); default: each catalogue effect at its typical value")
     p.set_defaults(func=cmd_benchmark)
 
     p = sub.add_parser("evaluate", help="TFE, s_tx and reward of an agent",

@@ -86,11 +86,13 @@ def _commands(policy, tmp_path):
                      "--json", str(tmp_path / "e.json")],
         "benchmark controllers": ["benchmark", "controllers", "--policy", policy, "--seeds", "31001",
                                   "--duration", "3", "--json", str(tmp_path / "c.json")],
+        "benchmark robustness": ["benchmark", "robustness", "--policy", policy, "--seeds", "31001", "--duration", "3",
+                                 "--effects", "control_delay:delay_s=0.04", "--json", str(tmp_path / "r.json")],
         "export-policy": ["export-policy", policy, "--out", str(tmp_path / "export")],
     }
 
 
-@pytest.mark.parametrize("command", ["evaluate", "benchmark controllers", "export-policy"])
+@pytest.mark.parametrize("command", ["evaluate", "benchmark controllers", "benchmark robustness", "export-policy"])
 def test_no_command_runs_code_from_a_policy_file(crafted, tmp_path, capsys, command):
     marker, z = crafted
     argv = _commands(str(z["data"]), tmp_path)[command]

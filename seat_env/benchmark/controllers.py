@@ -32,12 +32,17 @@ WIN_MARGIN = 0.005
 
 
 def classical_sweep(params) -> list[tuple[str, float, Controller]]:
-    lo, hi = params.u_min, params.u_max
-    sweep = [("constant", float(u), Controller("constant", u=float(u))) for u in np.linspace(lo, hi, 41)]
-    sweep += [("skyhook", float(g), Controller("skyhook", g_sky=float(g))) for g in np.geomspace(5.0, 5000.0, 25)]
+    """The swept controllers, every setting (voltage range, gain) taken from the
+    model preset ``params``: simulated on another plant, they still read the model."""
+    lo, hi, g0 = params.u_min, params.u_max, params.g_sky
+    lim = dict(u_min=lo, u_max=hi)
+    sweep = [("constant", float(u), Controller("constant", u=float(u), **lim)) for u in np.linspace(lo, hi, 41)]
+    sweep += [("skyhook", float(g), Controller("skyhook", g_sky=float(g), **lim))
+              for g in np.geomspace(5.0, 5000.0, 25)]
     for x in np.linspace(0.002, 0.014, 13):
-        sweep.append(("guard", float(x), Controller("guard", x_guard=float(x))))
-        sweep.append(("guard+skyhook", float(x), Controller("guard", x_guard=float(x), guard_on_skyhook=True)))
+        sweep.append(("guard", float(x), Controller("guard", x_guard=float(x), g_sky=g0, **lim)))
+        sweep.append(("guard+skyhook", float(x), Controller("guard", x_guard=float(x), guard_on_skyhook=True,
+                                                            g_sky=g0, **lim)))
     return sweep
 
 
@@ -73,7 +78,10 @@ def _episode_excitations(env_kwargs: dict, rms_values, seeds) -> tuple[dict, flo
 def run_controller_benchmark(policy: str | None = None, plant: str = "paper", seeds: Sequence[int] | None = None,
                              duration_s: float | None = None, plot: str | None = None,
                              loads: Sequence[float] = FRONT_LOADS, rms_values: Sequence[float] = FRONT_RMS,
-                             progress: bool = True) -> dict[str, Any]:
+                             progress: bool = True, truth=None, agent=None) -> dict[str, Any]:
+    """The front at every load x intensity. ``plant`` is the model preset the
+    controllers read; ``truth`` (PlantParams, default: the preset) is the plant they
+    are simulated on. ``agent``: an already loaded policy instead of ``policy``."""
     from .._agents import agents_module
 
     run_episode = agents_module("evaluate").run_episode
@@ -81,10 +89,10 @@ def run_controller_benchmark(policy: str | None = None, plant: str = "paper", se
     seeds = list(seeds or FRONT_SEEDS)
     duration_s = float(duration_s or FRONT_DURATION_S)
     params = load_params(plant)
-    agent = None
-    if policy:
+    sim = params if truth is None else truth
+    if agent is None and policy:
         agent = agents_module("base").load_agent(policy, params)
-    env_kwargs = {"plant": params, "episode_s": duration_s}
+    env_kwargs = {"plant": sim, "episode_s": duration_s}
     exc, control_hz = _episode_excitations(env_kwargs, rms_values, seeds)
     setup = Setup(fs=1000.0, control_hz=control_hz)
     sweep = classical_sweep(params)
@@ -92,7 +100,7 @@ def run_controller_benchmark(policy: str | None = None, plant: str = "paper", se
     for load in loads:
         for r in rms_values:
             n = len(sweep) * len(seeds)
-            crit = rollout_criteria(params, [load] * n, [exc[r][j] for _ in sweep for j in range(len(seeds))],
+            crit = rollout_criteria(sim, [load] * n, [exc[r][j] for _ in sweep for j in range(len(seeds))],
                                     [c for _, _, c in sweep for _ in seeds], setup)
             classical = []
             for k, (kind, setting, _) in enumerate(sweep):

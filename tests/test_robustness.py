@@ -1,0 +1,64 @@
+"""seat-env benchmark robustness: the front recomputed on each plant, controllers reading the model preset."""
+
+import json
+
+import pytest
+
+from seat_env.benchmark.controllers import run_controller_benchmark
+from seat_env.benchmark.robustness import default_plants, plants_from, verdict
+from seat_env.cli import main
+from seat_env.params import load_params
+from seat_env.plant.effects import EFFECTS
+
+from conftest import ROOT
+
+BEST = ROOT / "agents" / "pretrained" / "best.zip"
+QUICK = dict(seeds=[31001], duration_s=3.0, loads=(90.0,), rms_values=(1.36,), progress=False)
+
+
+def _tfes(res):
+    return [c["tfe"] for p in res["points"] for c in p["classical"]]
+
+
+def test_the_swept_controllers_read_the_model_not_the_plant(paper):
+    base = run_controller_benchmark(**QUICK)
+    assert _tfes(run_controller_benchmark(truth=paper, **QUICK)) == _tfes(base)
+    # g_sky is a controller setting: a plant file's own g_sky must change nothing
+    assert _tfes(run_controller_benchmark(truth=paper.replace(g_sky=1.0), **QUICK)) == _tfes(base)
+    delayed = run_controller_benchmark(truth=paper.replace(delay_s=0.04), **QUICK)
+    assert _tfes(delayed) != _tfes(base)
+
+
+def test_default_plants_are_the_nominal_and_each_effect_at_its_typical_value(paper):
+    plants = default_plants(paper)
+    assert [p[0] for p in plants][0] == "nominal" and len(plants) == 1 + len(EFFECTS)
+    assert plants[1][2] != paper and all(name in label for (label, _, _), name in zip(plants[1:], EFFECTS))
+    chosen = plants_from(paper, [], ["control_delay:delay_s=0.04", "mount_compliance:k_mount=3e4"])
+    assert [p[2].delay_s for p in chosen] == [0.0, 0.04, 0.0] and chosen[2][2].k_mount == 3e4
+
+
+def test_verdict_is_the_issue_bar():
+    assert verdict([0.006] * 5 + [-0.009])["meets_bar"]
+    assert not verdict([0.006] * 5 + [-0.011])["meets_bar"]
+    assert not verdict([0.006] * 4 + [0.004, 0.003])["meets_bar"]
+
+
+@pytest.mark.skipif(not BEST.exists(), reason="no shipped policy in this checkout")
+def test_benchmark_robustness_cli(tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")
+    out, png = tmp_path / "r.json", tmp_path / "r.png"
+    assert main(["benchmark", "robustness", "--policy", str(BEST), "--seeds", "31001", "--duration", "3",
+                 "--effects", "control_delay:delay_s=0.04", "--json", str(out), "--plot", str(png)]) == 0
+    text = capsys.readouterr().out
+    assert "nominal" in text and "control_delay delay_s=0.04" in text and "bar:" in text
+    data = json.loads(out.read_text())
+    assert [p["plant"] for p in data["plants"]] == ["nominal", "control_delay delay_s=0.04"]
+    assert len(data["rows"]) == 12 and png.stat().st_size > 5000
+    row = data["rows"][0]
+    assert set(row) >= {"plant", "load_kg", "rms_ms2", "tfe", "s_tx_mm", "front_tfe", "margin"}
+    assert row["margin"] == pytest.approx(row["front_tfe"] - row["tfe"])
+    for argv, words in ((["--seeds", "1"], "needs --policy"),
+                        (["--policy", str(BEST), "--effects", "warp:x=1"], "unknown effect")):
+        assert main(["benchmark", "robustness", *argv, "--json", str(tmp_path / "x.json")]) == 2
+        err = capsys.readouterr().err.strip()
+        assert words in err and len(err.splitlines()) == 1 and not (tmp_path / "x.json").exists()
