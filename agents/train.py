@@ -417,13 +417,27 @@ def save_policy(model, path: Path, cfg: dict, vec, timesteps: int, seed: int, ex
     tmp.replace(path)
 
 
+def _whole(minimum: int, maximum: int = 2 ** 63):
+    """An argparse type: a whole number in [``minimum``, ``maximum``)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if not minimum <= value < maximum:
+            raise argparse.ArgumentTypeError(f"expected a whole number from {minimum} to {maximum - 1}, got {text!r}")
+        return value
+
+    return parse
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--algo", choices=ALGOS, help="algorithm (required unless --resume)")
     p.add_argument("--resume", metavar="RUN_DIR", help="continue an interrupted or checkpointed run in place")
     p.add_argument("--config", help="training YAML (default configs/train/<algo>.yaml)")
-    p.add_argument("--total-timesteps", type=int)
-    p.add_argument("--n-envs", type=int)
-    p.add_argument("--seed", type=int)
+    p.add_argument("--total-timesteps", type=_whole(1))
+    p.add_argument("--n-envs", type=_whole(1))
+    p.add_argument("--seed", type=_whole(0, 2 ** 32))
     p.add_argument("--logdir", help="folder for TensorBoard logs and models (default runs/<name>/)")
     p.add_argument("--name", help="run name (default <algo>-s<seed>-<time>)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", dest="overrides",
