@@ -78,3 +78,16 @@ def test_ctrl_c_is_exit_130_without_traceback(tmp_path):
     os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130 and err.strip().splitlines() == ["seat-env: interrupted"], err
+
+
+@pytest.mark.parametrize("argv", [["train", "--algo", "ppo", "--seed", "-1"],
+                                  ["evaluate", "--agent", "skyhook", "--load", "55", "--rms", "1", "--duration", "3",
+                                   "--seed", "-1"],
+                                  ["benchmark", "paper", "--seeds", "-3"]])
+def test_negative_seeds_are_refused_in_one_line(capsys, argv):
+    from seat_env.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exc.value.code == 2 and len(err) == 1 and "seed" in err[0]
