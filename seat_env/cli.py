@@ -177,8 +177,10 @@ def cmd_benchmark(a: argparse.Namespace) -> int:
     if a.which == "paper":
         from .benchmark.paper import BENCH_DURATION_S, BENCH_SEEDS, format_table, run_paper_benchmark
 
-        result = run_paper_benchmark(a.plant, a.passive, a.seeds or BENCH_SEEDS,
-                                     a.duration or BENCH_DURATION_S)
+        seeds, duration = a.seeds or BENCH_SEEDS, a.duration or BENCH_DURATION_S
+        _check_samples(3 * len(seeds) * duration * 1000.0, f"benchmark paper: {len(seeds)} seeds x 3 intensities "
+                       f"x {duration:g} s batched", "shorten --duration or give fewer --seeds")
+        result = run_paper_benchmark(a.plant, a.passive, seeds, duration)
         print(format_table(result))
     elif a.which == "robustness":
         from .benchmark.robustness import format_robustness, plants_from, plot_robustness, run_robustness
@@ -269,6 +271,9 @@ def cmd_calibrate(a: argparse.Namespace) -> int:
     if a.out:
         check_target(a.out, "--out")
     start = a.start or ("paper" if a.target == "paper" else "passive")
+    n_seeds = len(a.seeds or calibrate.CAL_SEEDS)
+    _check_samples(3 * n_seeds * a.duration * 1000.0, f"calibrate: {n_seeds} seeds x 3 intensities x "
+                   f"{a.duration:g} s batched", "shorten --duration or give fewer --seeds")
 
     def progress(n: int, best: float) -> None:
         if n % 20 == 0:

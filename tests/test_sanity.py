@@ -194,3 +194,6 @@ def test_memory_budget_refuses_in_one_line_naming_the_option(runs_dir, monkeypat
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "--duration" in err[0] and "budget" in err[0]
     assert not (runs_dir / "none").exists()
+    assert main(["benchmark", "paper", "--duration", "1e6"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--seeds" in err[0] and "budget" in err[0]
