@@ -87,6 +87,9 @@ HOLD_DESIGN = [("skyhook", None, 90.0, 1.36), ("constant", 1.0, 55.0, 1.02)]
 DURATION_S = 40.0
 #: Smallest noise-free gap (dB, mean over the fit runs) of an accepted draw.
 MIN_EFFECT_DB = 0.08
+#: A driver lag acts in sky-hook runs only and maps onto a delay only in part: to halve its gap it
+#: must stand well above the ~0.1 dB band floor of such runs.
+MIN_CASE_DB = {"driver_lag": 0.25}
 MAX_DRAWS = 50
 #: The test's own seeds (never passed to the tool).
 CASE_SEEDS = {"human_body": 91001, "control_delay": 91002, "stiction": 91003, "free_play": 91004,
@@ -183,7 +186,7 @@ def draw_truth(case: str, rng: np.random.Generator, nominal):
         return nominal.replace(**values), values, None, []
     if case == "driver_lag":
         # the driver answers the command through a first-order lag, not a transport delay
-        tau = float(rng.uniform(0.02, 0.06))
+        tau = float(rng.uniform(0.05, 0.12))
         return nominal, {"driver_tau_s": tau}, lambda runs: lagged(runs, nominal, tau), []
     values = draw(case, rng)
     return apply_effects(nominal, {case: values}), values, None, []
@@ -217,7 +220,7 @@ def blind_case(case: str, tmp_path: Path, max_components: int = 3):
         prof, effect_db = effect_profile(nominal, runs["fit"])
         # in a compound case every part must show on its own, the others present
         parts_db = [effect_profile(p, runs["fit"])[1] for p in lacking]
-        if case == "none" or min([effect_db] + parts_db) >= MIN_EFFECT_DB:
+        if case == "none" or min([effect_db] + parts_db) >= MIN_CASE_DB.get(case, MIN_EFFECT_DB):
             break
     else:  # pragma: no cover
         pytest.fail(f"{case}: no detectable draw in {MAX_DRAWS}")
@@ -300,13 +303,16 @@ def test_compound_causes(case, tmp_path):
         assert kinds[part] == ("effect" if part in EFFECTS else "calibration"), info
 
 
-@pytest.mark.parametrize("case,named", [("backlash_soft_contact", "free_play"), ("driver_lag", "control_delay")])
+@pytest.mark.parametrize("case,named", [("backlash_soft_contact", {"free_play", "mount_compliance"}),
+                                        ("driver_lag", {"control_delay"})])
 def test_form_mismatch(case, named, tmp_path):
-    """Data made with physics that is not the candidate's template: the right cause is named
-    first, and the held-out gap and TFE error shrink by at least half."""
+    """Data made with physics that is not the candidate's template (a backlash with a rubber
+    contact: a clearance and a compliant joint; a lag, not a delay): the causes are among the
+    components, the first is one of them, and the held-out gap and TFE error shrink by at least
+    half."""
     result, _, values, info = blind_case(case, tmp_path)
     v = result["verdict"]
-    assert v["effect"] == named, info
+    assert named <= _names(v) and v["effect"] in named, info
     assert v["shrink"] >= 0.5 and v["shrink_tfe"] >= 0.5, info
 
 

@@ -1,7 +1,8 @@
 """Sim-to-real diagnosis (spec ``diagnosis.md``): locate the gap between the
-model and measured runs (or summary-level criteria), fit the candidate
-effects of :mod:`seat_env.plant.effects`, rank them on held-out data and say
-which one, if any, explains the gap beyond measurement noise.
+model and measured runs (or summary-level criteria), explain the whole of it
+with the effects of :mod:`seat_env.plant.effects` and refitted nominal values
+(one or several at once, judged on held-out data against the measurement's
+noise), and write the corrected plant as a file.
 
 Entry points: :func:`run_diagnosis` (library) and
 :func:`seat_env.diagnosis.cli.add_parser` / :func:`seat_env.diagnosis.cli.cmd_diagnose`

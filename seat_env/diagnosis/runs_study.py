@@ -133,8 +133,7 @@ def diagnose(runs_dir, nominal: PlantParams, holdout, singles, progress: bool, w
 
     from . import search as searchmod
     from . import verdict as verdictmod
-    from . import where
-    from .words import crit, r, rl, round_params, round_tree, sig
+    from .words import crit, r, rl
 
     t0 = time.perf_counter()
     runs = read_runs(runs_dir, "RUNS_DIR")
@@ -163,38 +162,8 @@ def diagnose(runs_dir, nominal: PlantParams, holdout, singles, progress: bool, w
     all_floor_bands = noise.floor_matrix([nom_all, fin_all])
     all_floor_runs, all_floor = noise.aggregate_floor(all_floor_bands)
 
-    prof, prof_floor = where.band_profile(nom_all.band_abs, all_floor_bands)
-    lo, hi = where.locate_band(prof, prof_floor)
-    worst_runs = where.locate_runs(nom_all.names, nom_all.run_gap, all_floor_runs)
-    ctrl, groups = where.locate_controller([rd.controller for rd in rds], nom_all.run_gap, all_floor_runs)
-    time_s, time_info = where.locate_time(rds, [rec[:, 0] for rec in nom_recs])
-    signed = float(np.nanmean(nom_all.band_signed[:, lo:hi + 1]))
-    where_doc = {"band_hz": [gap.nominal_centre(lo), gap.nominal_centre(hi)], "runs": worst_runs,
-                 "controller": ctrl, "time_s": time_s,
-                 "summary": where_words(signed, lo, hi, ctrl, worst_runs, nom_all.gap, all_floor, time_s),
-                 "band_edges_hz": [r(gap.EDGES[lo, 0], 3), r(gap.EDGES[hi, 1], 3)],
-                 "band_regions_hz": [[gap.nominal_centre(a), gap.nominal_centre(b)]
-                                     for a, b in where.band_regions(prof, prof_floor)],
-                 "mean_signed_db": r(signed), "controller_groups": round_tree(groups),
-                 "time_windows": round_tree(time_info)}
-
-    # ---- candidates: every single candidate, best held-out band gap first
-    cands = []
-    for f in sorted(res.singles, key=lambda f: (f.score.band, f.label)):
-        c = f.model[0]
-        fin = f.final
-        doc = {"effect": c.label, "kind": c.kind, "params": round_params(fin["params"]),
-               "fit_gap_db": r(float(np.mean(gap.compare([rds[i] for i in study.fit_idx],
-                                                          gap.replay_records([f.params(nominal, len(f.fits) - 1)]
-                                                                             * len(study.fit_idx),
-                                                                             [rds[i] for i in study.fit_idx]),
-                                                          with_criteria=False).run_gap))),
-               "holdout_gap_db": r(f.score.band), "holdout_criteria_gap_db": r(f.score.crit),
-               "params_sd": {k: sig(v) for k, v in fin["sd"].items()}, "at_bound": fin["at_bound"],
-               "evaluations": int(sum(x["n_eval"] for x in f.fits))}
-        if study.has_final:
-            doc["fold_params"] = [round_params(x["params"]) for x in f.fits[:-1]]
-        cands.append(doc)
+    where_doc, prof, prof_floor = _where(rds, nom_all, nom_recs, all_floor_bands, all_floor_runs, all_floor)
+    cands = _candidates(res, study, rds, nominal)
     steps = [[{"model": f.label, "holdout_gap_db": r(f.score.band), "holdout_criteria_gap_db": r(f.score.crit),
                "passed": bool(ok)} for f, ok in step] for step in res.steps]
 
@@ -259,6 +228,50 @@ def diagnose(runs_dir, nominal: PlantParams, holdout, singles, progress: bool, w
              "held_recs": {"nominal": res.nominal.detail[1], "augmented": fin_score.detail[1]},
              "best": result["augmented_effect"]}
     return result, plots, (res, study, final_params)
+
+
+def _where(rds, nom_all, nom_recs, all_floor_bands, all_floor_runs, all_floor):
+    """``where``: band, runs, controller and time of the nominal model's gap on every run."""
+    from . import where
+    from .words import r, round_tree
+
+    prof, prof_floor = where.band_profile(nom_all.band_abs, all_floor_bands)
+    lo, hi = where.locate_band(prof, prof_floor)
+    worst_runs = where.locate_runs(nom_all.names, nom_all.run_gap, all_floor_runs)
+    ctrl, groups = where.locate_controller([rd.controller for rd in rds], nom_all.run_gap, all_floor_runs)
+    time_s, time_info = where.locate_time(rds, [rec[:, 0] for rec in nom_recs])
+    signed = float(np.nanmean(nom_all.band_signed[:, lo:hi + 1]))
+    where_doc = {"band_hz": [gap.nominal_centre(lo), gap.nominal_centre(hi)], "runs": worst_runs,
+                 "controller": ctrl, "time_s": time_s,
+                 "summary": where_words(signed, lo, hi, ctrl, worst_runs, nom_all.gap, all_floor, time_s),
+                 "band_edges_hz": [r(gap.EDGES[lo, 0], 3), r(gap.EDGES[hi, 1], 3)],
+                 "band_regions_hz": [[gap.nominal_centre(a), gap.nominal_centre(b)]
+                                     for a, b in where.band_regions(prof, prof_floor)],
+                 "mean_signed_db": r(signed), "controller_groups": round_tree(groups),
+                 "time_windows": round_tree(time_info)}
+    return where_doc, prof, prof_floor
+
+
+def _candidates(res, study, rds, nominal) -> list[dict]:
+    """Every single candidate, best held-out band gap first, with its fit on the fit runs."""
+    from .words import r, round_params, sig
+
+    fit_rds = [rds[i] for i in study.fit_idx]
+    cands = []
+    for f in sorted(res.singles, key=lambda f: (f.score.band, f.label)):
+        c = f.model[0]
+        fin = f.final
+        doc = {"effect": c.label, "kind": c.kind, "params": round_params(fin["params"]),
+               "fit_gap_db": r(float(np.mean(gap.compare(
+                   fit_rds, gap.replay_records([f.params(nominal, len(f.fits) - 1)] * len(fit_rds), fit_rds),
+                   with_criteria=False).run_gap))),
+               "holdout_gap_db": r(f.score.band), "holdout_criteria_gap_db": r(f.score.crit),
+               "params_sd": {k: sig(v) for k, v in fin["sd"].items()}, "at_bound": fin["at_bound"],
+               "evaluations": int(sum(x["n_eval"] for x in f.fits))}
+        if study.has_final:
+            doc["fold_params"] = [round_params(x["params"]) for x in f.fits[:-1]]
+        cands.append(doc)
+    return cands
 
 
 def where_words(signed: float, lo: int, hi: int, ctrl: str, worst: list, g: float, floor: float, time_s) -> str:

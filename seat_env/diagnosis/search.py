@@ -14,9 +14,10 @@ Shared by measured runs (:mod:`.runs_study`) and criteria tables
    other way round (tables have only the criteria gap). Among the models that
    pass, the lowest combined held-out score ``sqrt(band^2 + criteria^2)``
    wins.
-3. **Forms.** When an effect is accepted, its other natural forms
-   (:attr:`Effect.forms`) are fitted in its place, all parameters together,
-   and a form is kept if it passes against the model with the template.
+3. **Forms.** When an effect is accepted and the held-out gap is still above
+   the noise, its other natural forms (:attr:`Effect.forms`) are fitted in its
+   place, all parameters together, and a form is kept if it passes against
+   the model with the template.
 4. **Compound steps.** While the model holds fewer than :data:`MAX_COMPONENTS`
    components and its held-out gap is above the noise: every remaining
    candidate is *screened* on the fit data (its start design evaluated with
@@ -235,10 +236,11 @@ def search(study: Study, singles: Sequence[Candidate], budget: fitmod.Budget, wo
 
 def _refine_forms(study, fitted: Fitted, prev: Score, th: Thresholds, budget, workers, progress, bar,
                   res: SearchResult) -> Fitted:
-    """Try the other forms of the component just added; keep one that passes against it."""
+    """Try the other forms of the component just added, unless the model is already at
+    noise; keep one that passes against it."""
     last = fitted.model[-1]
     alts = forms_of(last)
-    if not alts:
+    if not alts or th.at_noise(fitted.score):
         return fitted
     models = [fitted.model[:-1] + (a,) for a in alts]
     tried = _fit_joint(study, models, fitted, joint_budget(budget), workers, progress, bar)

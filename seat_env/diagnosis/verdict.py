@@ -8,7 +8,8 @@ are ``1 - mean|error after| / mean|error before|`` of the held-out TFE and
 s_tx against the measurement; ``explained`` is ``complete`` when the final
 held-out gap is within the threshold of the noise floor (in both the bands
 and the criteria), ``partly`` otherwise; ``residual_above_noise_db`` is the
-part of the final gap above the floor (0 when complete).
+larger part of the final band or criteria gap above its floor (0 when
+complete).
 """
 
 from __future__ import annotations
@@ -64,7 +65,10 @@ def build(res: SearchResult, rule_unit: str) -> dict:
         explained = "none"
     else:
         explained = "complete" if th.at_noise(fin) else "partly"
-    residual = 0.0 if explained != "partly" else max(0.0, g1 - floor)
+    residual = 0.0
+    if explained == "partly":                    # the larger excess over its floor, bands or criteria
+        excess = [fin.crit - th.crit_floor] + ([g1 - floor] if runs else [])
+        residual = max(0.0, *excess)
     single = sorted(res.singles, key=lambda f: (f.score.combined, f.label))
     top = single[0] if single else None
     v = {
