@@ -13,6 +13,8 @@ see (README "Measured runs", thresholds below).
 - ``u`` **outside the driver's range**: beyond the sidecar's ``u_min``/``u_max``
   by more than :data:`U_TOL` of the span -- an error; without them, beyond
   :data:`DRIVER_RANGE_V` -- a warning;
+- a **weak excitation**: RMS of ``a_base`` (mean removed) below
+  :data:`WEAK_BASE_RMS` m/s^2 (the stand barely moved; the spectra are noise) -- a warning;
 - **the same run twice** (:func:`same_content_pairs`: equal length, rate and
   samples within :data:`SAME_RTOL` of each channel's spread), whatever the names.
 """
@@ -37,6 +39,7 @@ GRAVITY_BAND = 2.0
 #: The driver's range assumed when the sidecar states none, V (the paper's 0-10 V driver).
 DRIVER_RANGE_V = (0.0, 10.0)
 U_TOL = 0.01
+WEAK_BASE_RMS = 0.05
 SAME_RTOL = 1e-6
 
 
@@ -56,6 +59,10 @@ def check_run(run, fs: float, locate: Callable[[int], str]) -> list[Problem]:
                                           "a dead sensor or an unconnected channel"))
     if problems:
         return problems
+    base_rms = float(np.std(run.a_base))
+    if base_rms < WEAK_BASE_RMS:
+        problems.append(Problem(False, f"column 'a_base' has an RMS of only {base_rms:.3g} m/s^2: the stand barely "
+                                       "excited the seat, so its spectra are mostly sensor noise"))
     problems += _kinematics(run, fs)
     problems += _gravity(run)
     problems += _driver_range(run, locate)

@@ -80,6 +80,14 @@ def test_gravity_offset_is_a_warning(runs_dir, tmp_path):
         read_run(stem)
 
 
+def test_weak_excitation_is_a_warning(runs_dir, tmp_path):
+    stem = edited(runs_dir, tmp_path, lambda r: (setattr(r, "a_base", r.a_base * 0.01),
+                                                 setattr(r, "a_seat", r.a_seat * 0.01),
+                                                 setattr(r, "x_rel", r.x_rel * 0.01)))
+    with pytest.warns(RunWarning, match="barely excited"):
+        read_run(stem)
+
+
 def test_u_outside_the_driver_range(runs_dir, tmp_path):
     stem = edited(runs_dir, tmp_path, lambda r: r.u.__setitem__(slice(100, 110), 12.0))
     with pytest.raises(RunFormatError, match=r"line 102: column 'u': 12 V is outside 0-10 V, the sidecar"):
