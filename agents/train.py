@@ -204,6 +204,8 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
         n_envs = int(n_envs if n_envs is not None else cfg.get("n_envs", 8))
         seed = int(seed if seed is not None else cfg.get("seed", 0))
         run_name = name or f"{algo}-s{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+        if not run_name.strip() or run_name in (".", "..") or any(c in run_name for c in "/\\\0"):
+            raise InputError(f"--name {run_name!r} must be a plain folder name (no '/', '\\' or '..')")
         run_dir = Path(logdir) if logdir else ROOT_RUNS / run_name
     if total <= 0 or n_envs <= 0:
         raise InputError("--total-timesteps and --n-envs must be positive")

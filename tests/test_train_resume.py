@@ -92,3 +92,11 @@ def test_killed_cli_run_resumes(tmp_path):
     res = subprocess.run([exe, "train", "--resume", str(run), "--no-progress"], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     assert read_metadata(run / "final.zip")["timesteps"] == 20000
+
+
+@pytest.mark.parametrize("name", ["../x", "a/b", ".."])
+def test_run_name_cannot_leave_runs(tmp_path, name, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(InputError, match="plain folder name"):
+        train("ppo", name=name, total_timesteps=100)
+    assert list(tmp_path.iterdir()) == []
