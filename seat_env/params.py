@@ -59,7 +59,7 @@ class PlantParams:
     Effect fields (all off by default; physics and ranges in
     :mod:`seat_env.plant.effects`): ``body_mass_ratio``, ``body_f_hz``,
     ``body_zeta``, ``body2_mass_ratio``, ``body2_f_hz``, ``body2_zeta``
-    (human_body); ``delay_s`` (control_delay); ``f_stiction``, ``v_stribeck``
+    (human_body); ``delay_s``, ``driver_tau_s`` (control_delay); ``f_stiction``, ``v_stribeck``
     (stiction); ``free_play_m``, ``free_play_hold`` (free_play); ``k_mount``, ``c_mount``
     (mount_compliance).
     """
@@ -95,6 +95,7 @@ class PlantParams:
     body2_f_hz: float = 8.0
     body2_zeta: float = 0.3
     delay_s: float = 0.0
+    driver_tau_s: float = 0.0
     f_stiction: float = 0.0
     v_stribeck: float = 0.015
     free_play_m: float = 0.0
@@ -118,7 +119,7 @@ class PlantParams:
                 raise InputError(f"plant parameter {name!r}: must be > 0, got {getattr(self, name)!r}")
         non_negative = ("k_spring", "x_stop", "k_stop", "c_stop", "f_coulomb", "c_friction",
                         "body_mass_ratio", "body_zeta", "body2_mass_ratio", "body2_zeta",
-                        "delay_s", "f_stiction", "free_play_m", "free_play_hold", "c_mount", "a0")
+                        "delay_s", "driver_tau_s", "f_stiction", "free_play_m", "free_play_hold", "c_mount", "a0")
         for name in non_negative:
             if getattr(self, name) < 0.0:
                 raise InputError(f"plant parameter {name!r}: must be >= 0, got {getattr(self, name)!r}")
@@ -128,6 +129,8 @@ class PlantParams:
             raise InputError("plant parameters: body_mass_ratio + body2_mass_ratio must be < 1")
         if self.free_play_hold > 1.0:
             raise InputError(f"plant parameter 'free_play_hold': at most 1, got {self.free_play_hold!r}")
+        if self.driver_tau_s > MAX_DELAY_S:
+            raise InputError(f"plant parameter 'driver_tau_s': at most {MAX_DELAY_S} s, got {self.driver_tau_s!r}")
         if self.delay_s > MAX_DELAY_S:
             raise InputError(f"plant parameter 'delay_s': at most {MAX_DELAY_S} s, got {self.delay_s}")
 

@@ -87,9 +87,6 @@ HOLD_DESIGN = [("skyhook", None, 90.0, 1.36), ("constant", 1.0, 55.0, 1.02)]
 DURATION_S = 40.0
 #: Smallest noise-free gap (dB, mean over the fit runs) of an accepted draw.
 MIN_EFFECT_DB = 0.08
-#: A driver lag acts in sky-hook runs only and maps onto a delay only in part: to halve its gap it
-#: must stand well above the ~0.1 dB band floor of such runs.
-MIN_CASE_DB = {"driver_lag": 0.25}
 MAX_DRAWS = 50
 #: The test's own seeds (never passed to the tool).
 CASE_SEEDS = {"human_body": 91001, "control_delay": 91002, "stiction": 91003, "free_play": 91004,
@@ -220,7 +217,7 @@ def blind_case(case: str, tmp_path: Path, max_components: int = 3):
         prof, effect_db = effect_profile(nominal, runs["fit"])
         # in a compound case every part must show on its own, the others present
         parts_db = [effect_profile(p, runs["fit"])[1] for p in lacking]
-        if case == "none" or min([effect_db] + parts_db) >= MIN_CASE_DB.get(case, MIN_EFFECT_DB):
+        if case == "none" or min([effect_db] + parts_db) >= MIN_EFFECT_DB:
             break
     else:  # pragma: no cover
         pytest.fail(f"{case}: no detectable draw in {MAX_DRAWS}")
@@ -307,9 +304,9 @@ def test_compound_causes(case, tmp_path):
                                         ("driver_lag", {"control_delay"})])
 def test_form_mismatch(case, named, tmp_path):
     """Data made with physics that is not the candidate's template (a backlash with a rubber
-    contact: a clearance and a compliant joint; a lag, not a delay): the causes are among the
-    components, the first is one of them, and the held-out gap and TFE error shrink by at least
-    half."""
+    contact: neither a held piston nor a soft contact is in the free-play template; a driver that
+    lags the command, not a transport delay): the causes are among the components, the first is
+    one of them, and the held-out gap and TFE error shrink by at least half."""
     result, _, values, info = blind_case(case, tmp_path)
     v = result["verdict"]
     assert named <= _names(v) and v["effect"] in named, info

@@ -12,7 +12,8 @@ human_body         a share ``body_mass_ratio`` of the load is a body mass on a s
                    fore-aft apparent-mass model; ``body2_*`` adds a second mode,
                    off at its typical ``body2_mass_ratio`` = 0)
 control_delay      transport delay ``delay_s`` between the commanded voltage and the
-                   damper driver's input (sensing, computing, bus), on top of eq. (5)
+                   damper driver's input (sensing, computing, bus), on top of eq. (5);
+                   ``driver_tau_s`` adds a first-order lag of the driver (its bandwidth)
 stiction           Stribeck breakaway in the guides: the sliding friction rises by
                    ``f_stiction * exp(-(v / v_stribeck)^2)`` near standstill
 free_play          clearance ``free_play_m`` (total) in the damper's mounting: across it
@@ -95,8 +96,11 @@ EFFECTS: dict[str, Effect] = {
         "sensor filtering, controller cycle and driver latency of semi-active seats: "
         "5-80 ms (e.g. Choi & Han 2007; MR driver datasheets)",
         (EffectParam("delay_s", "s", 0.01, 0.12, 0.03, "transport delay (below ~10 ms it is within "
-                                                         "the noise of 40-60 s runs)"),),
+                                                         "the noise of 40-60 s runs)"),
+         EffectParam("driver_tau_s", "s", 0.0, 0.15, 0.0, "first-order lag of the driver on the command "
+                                                          "(0: none), before eq. (5)'s current lag")),
         ("delay_s",),
+        {"lag": ("delay_s", "driver_tau_s")},
     ),
     "stiction": Effect(
         "stiction",

@@ -15,12 +15,13 @@ new ``u``), so recording ``a_seat`` at every sample costs no extra evaluation.
 
 State vector ``S`` of one plant::
 
-    [x, v, z, i, x_d, x_b1, v_b1, x_b2, v_b2, v_s, k, ring...]
+    [x, v, z, i, x_d, x_b1, v_b1, x_b2, v_b2, v_s, k, u_f, ring...]
 
 ``x_d``: damper piston behind a free play or compliant mount; ``x_b*``, ``v_b*``:
 the occupant's body masses relative to the base; ``v_s``: base velocity;
-``k``: samples integrated so far; ``ring``: delay line of commanded voltages,
-one entry per sample. Batched kernels take ``S`` and ``P`` with one row per plant.
+``k``: samples integrated so far; ``u_f``: the driver's lagged command
+(control_delay with ``driver_tau_s``); ``ring``: delay line of commanded
+voltages, one entry per sample. Batched kernels take ``S`` and ``P`` with one row per plant.
 """
 
 from __future__ import annotations
@@ -55,13 +56,13 @@ _INLINE = dict(cache=True, fastmath=_FM, inline="always")
  P_A1, P_A0, P_B2, P_B1, P_B0, P_INV_T_MR, P_K_MR,
  P_INV_MB1, P_KB1, P_CB1, P_INV_MB2, P_KB2, P_CB2,
  P_DELAY, P_F_ST, P_INV_V_ST, P_GAP, P_K_MOUNT, P_C_MOUNT, P_SERIES,
- P_G_SKY, P_M_SEAT, P_FP_HOLD) = range(38)
-NP = 38
+ P_G_SKY, P_M_SEAT, P_FP_HOLD, P_DRIVER_TAU) = range(39)
+NP = 39
 
 # ---- state vector layout ----
-S_X, S_V, S_Z, S_I, S_XD, S_XB1, S_VB1, S_XB2, S_VB2, S_VS, S_K = range(11)
+S_X, S_V, S_Z, S_I, S_XD, S_XB1, S_VB1, S_XB2, S_VB2, S_VS, S_K, S_UF = range(12)
 NY = 9  # integrated states, x ... v_b2
-S_RING = 11
+S_RING = 12
 
 # ---- columns of a recorded trajectory ----
 R_A_SEAT, R_X, R_V, R_I, R_F_MR, R_V_ABS = range(6)
@@ -99,6 +100,7 @@ def pack(params, load_kg: float) -> np.ndarray:
     P[P_F_ST], P[P_INV_V_ST] = p.f_stiction, 1.0 / p.v_stribeck
     P[P_GAP] = 0.5 * p.free_play_m
     P[P_FP_HOLD] = p.free_play_hold
+    P[P_DRIVER_TAU] = p.driver_tau_s
     series = p.free_play_m > 0.0 or math.isfinite(p.k_mount)
     P[P_SERIES] = 1.0 if series else 0.0
     P[P_K_MOUNT] = p.k_mount if math.isfinite(p.k_mount) else K_CONTACT
@@ -289,6 +291,14 @@ def advance_sample(S, P, k1, a0, a1, u_cmd, Ts, n_sub):
     Returns ``(k1_next, a_seat, F_mr)`` at the end of the sample."""
     k = int(S[S_K])
     u_now = clip_u(u_cmd, P)
+    if P[P_DRIVER_TAU] > 0.0:
+        # the driver's first-order lag on the held command, exact per sample for a
+        # held input (the lagged value is then held), from steady state at the start
+        if k == 0:
+            S[S_UF] = u_now
+        a = math.exp(-Ts / P[P_DRIVER_TAU])
+        S[S_UF] = a * S[S_UF] + (1.0 - a) * u_now
+        u_now = S[S_UF]
     delayed = P[P_DELAY] > 0.0
     if delayed:
         S[S_RING + k % (S.shape[0] - S_RING)] = u_now
