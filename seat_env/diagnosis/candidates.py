@@ -111,6 +111,15 @@ def single_candidates(nominal: PlantParams, effects: Sequence[str] | None = None
     return [effect_candidate(e) for e in eff] + [calibration_candidate(k, nominal) for k in cal]
 
 
+def neutral_values(c: Candidate, nominal: PlantParams) -> dict[str, float]:
+    """A candidate's values that change nothing (or least): a calibration key's nominal
+    value, an effect's typical values (its added forms' extra keys off), clipped to range."""
+    if c.kind == "calibration":
+        return {k: float(getattr(nominal, k)) for k in c.keys}
+    eff = EFFECTS[c.name]
+    return {k: min(max(eff.param(k).typical, lo), hi) for k, lo, hi in zip(c.keys, c.lo, c.hi)}
+
+
 def apply_values(nominal: PlantParams, model: Sequence[Candidate], values: dict[str, float]) -> PlantParams:
     """The nominal plant with the model's calibrated values and effects set to ``values``."""
     cal = {k: values[k] for c in model if c.kind == "calibration" for k in c.keys}

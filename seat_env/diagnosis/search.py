@@ -39,7 +39,7 @@ import numpy as np
 from ..params import PlantParams
 from . import fit as fitmod
 from . import noise
-from .candidates import Candidate, Space, apply_values, forms_of
+from .candidates import Candidate, Space, apply_values, forms_of, neutral_values
 
 MAX_COMPONENTS = 3
 #: Candidates tried at each compound step (the most promising by their single fit).
@@ -107,6 +107,7 @@ class Fitted:
     fits: list                      # fit results per problem
     score: Score
     nominal_cost: float = math.nan
+    nominal: PlantParams | None = None
 
     @property
     def label(self) -> str:
@@ -155,7 +156,9 @@ def _joint_starts(current: Fitted | None, model: tuple, budget: fitmod.Budget, k
         return [{key: kept[key] for key in space.keys}]
     sub = Space.of(tuple(c for c in model if any(key in new_keys for key in c.keys)))
     design = fitmod.start_design(sub.n, budget.n_init(sub.n))
-    starts = []
+    # first start: the current optimum with the new keys at their neutral value (no worse than now)
+    neutral = {key: v for c in sub.model for key, v in neutral_values(c, current.nominal).items()}
+    starts = [{key: (kept[key] if key in kept else neutral[key]) for key in space.keys}]
     for x in design:
         vals = dict(kept)
         vals.update({key: v for key, v in sub.values(x).items() if key in new_keys})
@@ -177,7 +180,8 @@ def _fit_joint(study: Study, models: Sequence[tuple], current, budget: fitmod.Bu
     for r in res:
         m, k = r["tag"]
         fits[m][k] = r
-    return [Fitted(model, f, _score(study, model, f) if score else None) for model, f in zip(models, fits)]
+    return [Fitted(model, f, _score(study, model, f) if score else None, nominal=study.nominal)
+            for model, f in zip(models, fits)]
 
 
 def _screen(study: Study, current: Fitted, rest: Sequence[Candidate], budget: fitmod.Budget, workers,
@@ -229,7 +233,7 @@ def search(study: Study, singles: Sequence[Candidate], budget: fitmod.Budget, wo
         nxt = _best_passing(current.score, tried, th)
         if nxt is None:
             break
-        current = _refine_forms(study, nxt, current.score, th, jb, workers, progress, bar, res)
+        current = _refine_forms(study, nxt, current.score, th, budget, workers, progress, bar, res)
         res.accepted.append(current)
     return res
 
