@@ -286,7 +286,20 @@ def _names(v) -> set:
     return {c["name"] for c in v["components"]}
 
 
-@pytest.mark.parametrize("case", list(COMPOUND))
+#: Cases run by `make test-slow` only (the default suite keeps to its 10-minute budget).
+SLOW = {"free_play_and_stiction", "stiff_spring", "driver_lag"}
+
+
+def _marks(cases):
+    """``cases`` (a case name, or a tuple of arguments starting with it) with the slow ones marked."""
+    out = []
+    for c in cases:
+        args = c if isinstance(c, tuple) else (c,)
+        out.append(pytest.param(*args, marks=pytest.mark.slow) if args[0] in SLOW else pytest.param(*args))
+    return out
+
+
+@pytest.mark.parametrize("case", _marks(list(COMPOUND)))
 def test_compound_causes(case, tmp_path):
     """Two causes at once, or a wrong nominal value: every cause is among the components, the
     held-out gap and the held-out TFE error shrink by at least half."""
@@ -300,8 +313,8 @@ def test_compound_causes(case, tmp_path):
         assert kinds[part] == ("effect" if part in EFFECTS else "calibration"), info
 
 
-@pytest.mark.parametrize("case,named", [("backlash_soft_contact", {"free_play", "mount_compliance"}),
-                                        ("driver_lag", {"control_delay"})])
+@pytest.mark.parametrize("case,named", _marks([("backlash_soft_contact", {"free_play", "mount_compliance"}),
+                                               ("driver_lag", {"control_delay"})]))
 def test_form_mismatch(case, named, tmp_path):
     """Data made with physics that is not the candidate's template (a backlash with a rubber
     contact: neither a held piston nor a soft contact is in the free-play template; a driver that

@@ -56,7 +56,7 @@ BAD_DB = 60.0
 
 @dataclass(frozen=True)
 class Budget:
-    """Evaluations per candidate: ``n_init(n)`` start points, ``n_starts``
+    """Evaluations per candidate: ``n_init(n)`` start points, ``starts(n)``
     local searches of at most ``ls_evals(n)`` evaluations each (none: a
     screening of the start design, without uncertainty)."""
 
@@ -72,8 +72,12 @@ class Budget:
     def ls_evals(self, n: int) -> int:
         return self.ls_per_param * (n + 1)
 
+    def starts(self, n: int) -> int:
+        """Local searches: one for a single parameter (its even grid already picks the basin)."""
+        return min(self.n_starts, 1) if n == 1 else self.n_starts
+
     def total(self, n: int) -> int:
-        return self.n_init(n) + self.n_starts * self.ls_evals(n)
+        return self.n_init(n) + self.starts(n) * self.ls_evals(n)
 
     def as_dict(self) -> dict:
         return {"name": self.name, "init_per_param": self.init_per_param, "init_min": self.init_min,
@@ -196,7 +200,7 @@ def fit_model(model, nominal: PlantParams, problem, budget: Budget = STANDARD,
     order = np.argsort(costs)
     starts: list[np.ndarray] = []
     for i in order:
-        if len(starts) >= budget.n_starts:
+        if len(starts) >= budget.starts(n):
             break
         if all(np.max(np.abs(design[i] - s)) > 0.15 for s in starts):
             starts.append(design[i])
