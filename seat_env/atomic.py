@@ -3,15 +3,19 @@
 A regular file (new, or the target a symlink points at) is written to a
 temporary file beside it and renamed into place, with the mode the umask gives
 a new file (an existing file keeps its own mode). A character device or a FIFO
-(``/dev/stdout``, ``/dev/null``, a named pipe) is written directly: renaming
-over it would replace the device with a regular file.
+(``/dev/null``, a terminal, a named pipe) and a process's own descriptors
+(``/dev/stdout``, ``/dev/fd/N``, whatever they point at) are written directly,
+appending: renaming over them would replace the device with a regular file, or
+detach the file a shell redirected stdout to.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import stat
+import sys
 import tempfile
 import threading
 from pathlib import Path
@@ -39,6 +43,15 @@ def is_stream(path: str | os.PathLike) -> bool:
     return stat.S_ISCHR(mode) or stat.S_ISFIFO(mode) or stat.S_ISSOCK(mode)
 
 
+_OWN_FD = re.compile(r"^/(dev/(stdout|stderr|fd/\d+)|proc/(self|\d+)/fd/\d+)$")
+
+
+def is_direct(path: str | os.PathLike) -> bool:
+    """True for a target written in place: a device, FIFO or socket, or one of this
+    process's descriptors (``/dev/stdout``...)."""
+    return is_stream(path) or bool(_OWN_FD.match(os.path.abspath(os.fspath(path))))
+
+
 def resolve_target(path: str | os.PathLike) -> Path:
     """The file a write to ``path`` replaces: ``path`` itself, or the end of its symlink chain."""
     p = Path(path)
@@ -56,7 +69,7 @@ def check_target(path: str | os.PathLike | None, option: str, folder: bool = Fal
         raise InputError(f"{path}: {option} exists and is not a folder")
     if not folder and p.is_dir():
         raise InputError(f"{path}: {option} names a folder, not a file")
-    if not folder and is_stream(p):
+    if not folder and is_direct(p):
         if not os.access(p, os.W_OK):
             raise InputError(f"{path}: {option}: not writable")
         return p
@@ -92,8 +105,10 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Any], Any], binary: b
     """Call ``write(fh)`` on a temporary file beside ``path``'s target, then rename it
     into place; a device or FIFO is written directly."""
     path = Path(path)
-    if is_stream(path):
-        with open(path, "wb" if binary else "w") as fh:
+    if is_direct(path):
+        for std in (sys.stdout, sys.stderr):  # what this process printed comes first
+            std.flush()
+        with open(path, "ab" if binary else "a") as fh:
             write(fh)
         return
     final = resolve_target(path)

@@ -75,6 +75,17 @@ def test_json_to_dev_stdout_prints_it(tmp_path):
     assert os.path.exists("/dev/stdout") and list(tmp_path.iterdir()) == []
 
 
+def test_dev_stdout_redirected_to_a_file_keeps_what_was_printed(tmp_path):
+    import subprocess
+    import sys
+
+    code = "from seat_env.atomic import write_json; print('table'); write_json('/dev/stdout', {'x': 1})"
+    with open(tmp_path / "out.txt", "w") as fh:
+        subprocess.run([sys.executable, "-c", code], stdout=fh, check=True)
+    text = (tmp_path / "out.txt").read_text()
+    assert text.startswith("table\n") and json.loads(text[len("table\n"):]) == {"x": 1}
+
+
 def test_existing_run_is_refused_unless_overwrite(tmp_path):
     write_run(small_run(tag=1), tmp_path)
     with pytest.raises(RunFormatError, match="already exists.*--overwrite"):
