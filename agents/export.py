@@ -156,7 +156,13 @@ def sb3_volts(agent: PolicyAgent, inputs: np.ndarray) -> np.ndarray:
     return agent.volts(a)
 
 
-def _check_against_sb3(agent: PolicyAgent, blob: bytes, n: int = 2000, tol: float = 1e-5) -> tuple[float, int]:
+#: Refuse an export further than this from SB3 (V): a wrong graph is off by volts. The
+#: float64 graph is correctly rounded; what remains is SB3's own float32 rounding
+#: (measured 5e-6 V for best.zip, up to 2e-5 V for a frame-stacked network).
+REFUSE_V = 1e-4
+
+
+def _check_against_sb3(agent: PolicyAgent, blob: bytes, n: int = 2000, tol: float = REFUSE_V) -> tuple[float, int]:
     """Max |ONNX - SB3| in V over ``n`` observations of real episodes; refuses above ``tol``."""
     import onnxruntime as ort
 

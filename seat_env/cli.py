@@ -191,10 +191,13 @@ def cmd_benchmark(a: argparse.Namespace) -> int:
         if a.plot:
             check_target(a.plot, "--plot")
         plants = plants_from(load_params(a.plant), _list(a.plants, ","), _list(a.effects, ";"))
-        result = run_robustness(a.policy, plant=a.plant, plants=plants, seeds=a.seeds, duration_s=a.duration)
-        print(format_robustness(result))
+        policies = _list(a.policy, ",")
+        result = run_robustness(policies if len(policies) > 1 else policies[0], plant=a.plant, plants=plants,
+                                seeds=a.seeds, duration_s=a.duration)
+        each = result.get("results", [result])
+        print("\n\n".join(format_robustness(r) for r in each))
         if a.plot:
-            plot_robustness(result, a.plot)
+            plot_robustness(each[0], a.plot)
     else:
         from .benchmark.controllers import format_front, run_controller_benchmark
 
@@ -381,7 +384,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--passive", default="passive", help="passive preset for table3-passive")
     p.add_argument("--seeds", type=_seeds, help="excitation seeds, e.g. 101-105")
     p.add_argument("--duration", type=_positive, help="seconds per run (default 120)")
-    p.add_argument("--policy", help="(controllers) an SB3 policy .zip or an exported policy DIR to compare")
+    p.add_argument("--policy", help="(controllers, robustness) an SB3 policy .zip or an exported policy DIR; "
+                   "(robustness) several, comma-separated, share the fronts")
     p.add_argument("--plot", metavar="OUT.png", help="(controllers) TFE-versus-stroke plot; (robustness) margins")
     p.add_argument("--plants", metavar="A.yaml,B.yaml", help="(robustness) plant files to test on, beside the nominal")
     p.add_argument("--effects", metavar="SPEC;SPEC", help="(robustness) one plant per effect spec "

@@ -47,11 +47,13 @@ def test_verdict_is_the_issue_bar():
 def test_benchmark_robustness_cli(tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
     out, png = tmp_path / "r.json", tmp_path / "r.png"
-    assert main(["benchmark", "robustness", "--policy", str(BEST), "--seeds", "31001", "--duration", "3",
+    assert main(["benchmark", "robustness", "--policy", f"{BEST},{BEST}", "--seeds", "31001", "--duration", "3",
                  "--effects", "control_delay:delay_s=0.04", "--json", str(out), "--plot", str(png)]) == 0
     text = capsys.readouterr().out
-    assert "nominal" in text and "control_delay delay_s=0.04" in text and "bar:" in text
-    data = json.loads(out.read_text())
+    assert "nominal" in text and "control_delay delay_s=0.04" in text and text.count("bar:") == 2
+    first, second = json.loads(out.read_text())["results"]
+    assert first["rows"] == second["rows"]          # the second policy on the shared fronts: the same margins
+    data = first
     assert [p["plant"] for p in data["plants"]] == ["nominal", "control_delay delay_s=0.04"]
     assert len(data["rows"]) == 12 and png.stat().st_size > 5000
     row = data["rows"][0]
@@ -62,3 +64,16 @@ def test_benchmark_robustness_cli(tmp_path, capsys):
         assert main(["benchmark", "robustness", *argv, "--json", str(tmp_path / "x.json")]) == 2
         err = capsys.readouterr().err.strip()
         assert words in err and len(err.splitlines()) == 1 and not (tmp_path / "x.json").exists()
+
+
+def test_model_card_has_the_robustness_table():
+    from agents.model_card import robustness_section
+
+    rows = [{"plant": pl, "load_kg": m, "rms_ms2": r, "margin": 0.02 if pl == "nominal" else -0.02}
+            for pl in ("nominal", "control_delay delay_s=0.03") for m in (55.0, 90.0) for r in (1.02, 1.91)]
+    res = {"seeds": [41001], "duration_s": 60.0, "win_margin": 0.005, "loss_margin": 0.01, "rows": rows,
+           "plants": [{"plant": "nominal", **verdict([0.02] * 4)},
+                      {"plant": "control_delay delay_s=0.03", **verdict([-0.02] * 4)}]}
+    text = "\n".join(robustness_section(res, "agents/pretrained/robust.zip"))
+    assert "| nominal | +0.020 | +0.020 | +0.020 | +0.020 | 4/4 | +0.020 | meets |" in text
+    assert "**fails**" in text and "met on 1 of 2 plants" in text

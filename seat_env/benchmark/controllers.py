@@ -75,6 +75,22 @@ def _episode_excitations(env_kwargs: dict, rms_values, seeds) -> tuple[dict, flo
     return out, env.control_hz
 
 
+def policy_point(agent, env_kwargs: dict, excitations, load: float, seeds, classical: list[dict],
+                 run_episode) -> dict[str, Any]:
+    """The agent's TFE and stroke at one point (mean over the seeds' excitations) and its
+    margins over the classical and the guard fronts there."""
+    from ..env import SeatSuspensionEnv
+
+    env = SeatSuspensionEnv(record=True, load_kg=load, **env_kwargs)
+    res = [run_episode(env, agent, s, {"a_base": excitations[j], "load_kg": load}) for j, s in enumerate(seeds)]
+    tfe = float(np.mean([x["tfe"] for x in res]))
+    stx = float(np.mean([x["s_tx_mm"] for x in res]))
+    f, f_edge = front_or_edge(classical, stx, ("constant", "skyhook"))
+    g, g_edge = front_or_edge(classical, stx, ("guard", "guard+skyhook"))
+    return {"tfe": tfe, "s_tx_mm": stx, "front_tfe": f, "margin": f - tfe, "front_extrapolated": f_edge,
+            "guard_front_tfe": g, "margin_vs_guard": g - tfe, "guard_front_extrapolated": g_edge}
+
+
 def run_controller_benchmark(policy: str | None = None, plant: str = "paper", seeds: Sequence[int] | None = None,
                              duration_s: float | None = None, plot: str | None = None,
                              loads: Sequence[float] = FRONT_LOADS, rms_values: Sequence[float] = FRONT_RMS,
@@ -109,18 +125,7 @@ def run_controller_benchmark(policy: str | None = None, plant: str = "paper", se
                                   "s_tx_mm": float(np.mean([c.s_tx_mm for c in cs]))})
             point: dict[str, Any] = {"load_kg": load, "rms_ms2": r, "classical": classical}
             if agent is not None:
-                from ..env import SeatSuspensionEnv
-
-                env = SeatSuspensionEnv(record=True, load_kg=load, **env_kwargs)
-                res = [run_episode(env, agent, s, {"a_base": exc[r][j], "load_kg": load})
-                       for j, s in enumerate(seeds)]
-                tfe = float(np.mean([x["tfe"] for x in res]))
-                stx = float(np.mean([x["s_tx_mm"] for x in res]))
-                f, f_edge = front_or_edge(classical, stx, ("constant", "skyhook"))
-                g, g_edge = front_or_edge(classical, stx, ("guard", "guard+skyhook"))
-                point["policy"] = {"tfe": tfe, "s_tx_mm": stx, "front_tfe": f, "margin": f - tfe,
-                                   "front_extrapolated": f_edge, "guard_front_tfe": g, "margin_vs_guard": g - tfe,
-                                   "guard_front_extrapolated": g_edge}
+                point["policy"] = policy_point(agent, env_kwargs, exc[r], load, seeds, classical, run_episode)
             points_out.append(point)
             if progress:
                 import sys

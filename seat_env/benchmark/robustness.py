@@ -58,32 +58,45 @@ def plants_from(model: PlantParams, plant_files: Sequence[str] = (), effect_spec
     return out
 
 
-def run_robustness(policy: str, plant: str = "paper", plants: list | None = None,
+def run_robustness(policy: str | Sequence[str], plant: str = "paper", plants: list | None = None,
                    seeds: Sequence[int] | None = None, duration_s: float | None = None,
                    loads: Sequence[float] = FRONT_LOADS, rms_values: Sequence[float] = FRONT_RMS,
                    progress: bool = True) -> dict[str, Any]:
+    """One result per policy (``policy`` a path or a list of paths: the fronts, the
+    costly part, are computed once per plant for all of them)."""
     from .._agents import agents_module
 
+    from .controllers import _episode_excitations, policy_point
+
+    run_episode = agents_module("evaluate").run_episode
+    policies = [policy] if isinstance(policy, (str, Path)) else list(policy)
     model = load_params(plant)
-    agent = agents_module("base").load_agent(policy, model)
+    agents = [agents_module("base").load_agent(str(p), model) for p in policies]
     plants = plants if plants is not None else default_plants(model)
-    rows, per_plant = [], []
+    rows: list[list[dict]] = [[] for _ in agents]
+    per_plant: list[list[dict]] = [[] for _ in agents]
     for label, spec, truth in plants:
         res = run_controller_benchmark(plant=plant, seeds=seeds, duration_s=duration_s, loads=loads,
-                                       rms_values=rms_values, progress=False, truth=truth, agent=agent)
-        margins = []
-        for p in res["points"]:
-            q = p["policy"]
-            margins.append(q["margin"])
-            rows.append({"plant": label, "load_kg": p["load_kg"], "rms_ms2": p["rms_ms2"], "tfe": q["tfe"],
-                         "s_tx_mm": q["s_tx_mm"], "front_tfe": q["front_tfe"], "margin": q["margin"],
-                         "front_extrapolated": q["front_extrapolated"]})
-        per_plant.append({"plant": label, "spec": spec, **verdict(margins)})
-        if progress:
-            print(f"  {label}: worst margin {min(margins):+.3f}", file=sys.stderr, flush=True)
-    return {"policy": str(policy), "model": plant, "seeds": res["seeds"], "duration_s": res["duration_s"],
+                                       rms_values=rms_values, progress=False, truth=truth, agent=agents[0])
+        env_kwargs = {"plant": truth, "episode_s": res["duration_s"]}
+        exc, _ = _episode_excitations(env_kwargs, rms_values, res["seeds"]) if len(agents) > 1 else (None, None)
+        for k, agent in enumerate(agents):
+            margins = []
+            for p in res["points"]:
+                q = p["policy"] if k == 0 else policy_point(agent, env_kwargs, exc[p["rms_ms2"]], p["load_kg"],
+                                                             res["seeds"], p["classical"], run_episode)
+                margins.append(q["margin"])
+                rows[k].append({"plant": label, "load_kg": p["load_kg"], "rms_ms2": p["rms_ms2"], "tfe": q["tfe"],
+                                "s_tx_mm": q["s_tx_mm"], "front_tfe": q["front_tfe"], "margin": q["margin"],
+                                "front_extrapolated": q["front_extrapolated"]})
+            per_plant[k].append({"plant": label, "spec": spec, **verdict(margins)})
+            if progress:
+                print(f"  {label}: {policies[k]}: worst margin {min(margins):+.3f}", file=sys.stderr, flush=True)
+    out = [{"policy": str(p), "model": plant, "seeds": res["seeds"], "duration_s": res["duration_s"],
             "control_hz": res["control_hz"], "win_margin": WIN_MARGIN, "loss_margin": LOSS_MARGIN,
-            "plants": per_plant, "rows": rows, "all_plants_meet_bar": all(p["meets_bar"] for p in per_plant)}
+            "plants": per_plant[k], "rows": rows[k], "all_plants_meet_bar": all(x["meets_bar"] for x in per_plant[k])}
+           for k, p in enumerate(policies)]
+    return out[0] if isinstance(policy, (str, Path)) else {"results": out}
 
 
 def verdict(margins: Sequence[float]) -> dict[str, Any]:
