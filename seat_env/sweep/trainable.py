@@ -23,11 +23,9 @@ def _reporter(spec: dict, cfg: dict, front: dict, seed: int, state: dict):
     from stable_baselines3.common.callbacks import BaseCallback
 
     from .._agents import agents_module
-
-    PolicyAgent, save_policy = agents_module("policy").PolicyAgent, agents_module("train").save_policy
-
     from .validation import score, tune_metrics
 
+    PolicyAgent, save_policy = agents_module("policy").PolicyAgent, agents_module("train").save_policy
     total = int(spec["total_timesteps"])
     every = int(spec["eval_every"])
 
@@ -45,7 +43,7 @@ def _reporter(spec: dict, cfg: dict, front: dict, seed: int, state: dict):
             return True
 
         def _on_training_end(self):
-            self.report(final=True)
+            self.report(final=self.num_timesteps >= total)
 
         def report(self, final: bool):
             now = time.perf_counter()
@@ -77,11 +75,9 @@ def run_trial(config: dict[str, Any], spec: dict[str, Any], front: dict[str, Any
     from ray import tune
 
     from .._agents import agents_module
-
-    load_train_config, train = agents_module("train").load_train_config, agents_module("train").train
-
     from .spec import override_strings
 
+    load_train_config, train = agents_module("train").load_train_config, agents_module("train").train
     overrides = override_strings({**spec["set"], **config.get("set", {})})
     cfg = load_train_config(spec["algo"], spec["train_config"], overrides)
     seed = int(config["seed"])
