@@ -298,6 +298,17 @@ def _pool(workers: int):
     return _POOL[workers]
 
 
+def _terminate(ex: ProcessPoolExecutor) -> None:
+    """Stop a pool's worker processes at once (the executor keeps them in ``_processes``)."""
+    procs = list(getattr(ex, "_processes", {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        try:
+            p.terminate()
+        except Exception:  # pragma: no cover - already gone
+            pass
+
+
 @atexit.register
 def _shutdown() -> None:  # pragma: no cover - process exit
     for ex, q in _POOL.values():
@@ -358,9 +369,10 @@ def run_tasks(tasks: Sequence[tuple], budget: Budget, workers: int | None = None
             warnings.warn("fit worker processes failed; fitting in this process instead", RuntimeWarning)
             return [dict(fit_model(e, p, r, budget, bar.update, st), tag=tag) for e, p, r, tag, st in tasks]
         except BaseException:
-            # an interrupted pool is not reused
+            # an interrupted pool is not reused, and its workers stop now (Ctrl-C must not wait
+            # for the fits under way)
             _POOL.pop(workers, None)
-            ex.shutdown(wait=False, cancel_futures=True)
+            _terminate(ex)
             raise
     finally:
         if own_bar:
