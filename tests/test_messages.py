@@ -72,8 +72,11 @@ def test_diagnosis_module_bad_input_is_one_line(tmp_path):
 
 def test_ctrl_c_is_exit_130_without_traceback(tmp_path):
     exe = os.path.join(os.path.dirname(sys.executable), "seat-env")
+    # a terminal's process gets SIGINT at its default; a test runner's worker may ignore it, and an
+    # ignored SIGINT is inherited (Python then never raises KeyboardInterrupt)
     proc = subprocess.Popen([exe, "benchmark", "paper", "--duration", "600"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True, cwd=tmp_path)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True, cwd=tmp_path,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(4.0)
     os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
     _, err = proc.communicate(timeout=120)
