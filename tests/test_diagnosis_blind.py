@@ -355,3 +355,20 @@ def test_table3_gap_is_located(tmp_path):
     assert w["criterion"] == "both"
     assert res["gap"]["gap_db"] > 2 * res["gap"]["noise_floor_db"]
     assert w["summary"].startswith("the model over-predicts TFE")
+    comps = res["verdict"]["components"]
+    assert comps and comps[0] == {**comps[0], "kind": "calibration", "name": "x_stop"}, res["verdict"]
+    assert comps[0]["params"]["x_stop"] > 1.2 * load_params("paper").x_stop      # wider stops
+
+
+@pytest.mark.slow
+def test_table3_split_is_a_seated_body_with_wider_stops():
+    """Table 3 fitted on the 1.02 and 1.91 m/s^2 rows, held out on 1.36: a compound answer, a
+    seated body and wider stops (a calibration error), with the held-out gap and TFE error halved."""
+    d = ROOT / "configs/paper/splits"
+    res = run_diagnosis(d / "table3-semiactive-fit.yaml", holdout=d / "table3-semiactive-holdout.yaml",
+                        plant="paper", progress=False)
+    print(res["line"])
+    v = res["verdict"]
+    assert {(c["kind"], c["name"]) for c in v["components"]} >= {("effect", "human_body"),
+                                                                  ("calibration", "x_stop")}, v
+    assert v["shrink"] >= 0.5 and v["shrink_tfe"] >= 0.5, v
