@@ -287,7 +287,7 @@ def _names(v) -> set:
 
 
 #: Cases run by `make test-slow` only (the default suite keeps to its 10-minute budget).
-SLOW = {"free_play_and_stiction", "stiff_spring", "driver_lag"}
+SLOW = {"driver_lag"}
 
 
 def _marks(cases):
