@@ -456,7 +456,8 @@ def diagnose(table, nominal: PlantParams, holdout, singles, progress: bool, work
         "timing": {"fit_s": r(t_fit, 2), "diagnosis_s": r(time.perf_counter() - t0, 2)},
     }
     plots = {"kind": "table", "best": result["augmented_effect"], "rows": holdout_rows,
-             "candidates": {f.label: f.score.detail[0].tolist() for f in res.singles}}
+             "candidates": {f.label: f.score.detail[0].tolist()          # the three best single candidates
+                            for f in sorted(res.singles, key=lambda f: (f.score.crit, f.label))[:3]}}
     return result, plots, (res, study, final_params)
 
 def _difference_sd(e0: np.ndarray, e1: np.ndarray, sig_meas: np.ndarray, n: int = 4000) -> float:
