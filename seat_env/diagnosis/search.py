@@ -42,7 +42,7 @@ from . import noise
 from .candidates import Candidate, Space, apply_values, forms_of, neutral_values
 
 MAX_COMPONENTS = 3
-#: Candidates tried at each compound step (the most promising by their single fit).
+#: Candidates refitted at each compound step (the most promising by their screening).
 POOL = 4
 
 
@@ -106,7 +106,6 @@ class Fitted:
     model: tuple
     fits: list                      # fit results per problem
     score: Score
-    nominal_cost: float = math.nan
     nominal: PlantParams | None = None
 
     @property
@@ -132,7 +131,6 @@ class SearchResult:
     steps: list = field(default_factory=list)     # per step: list of (Fitted, passed)
     accepted: list = field(default_factory=list)  # Fitted after each accepted component
     thresholds: Thresholds | None = None
-    evaluations: int = 0
 
     @property
     def best(self) -> Fitted | None:
@@ -205,13 +203,9 @@ def _best_passing(prev: Score, cands: Sequence[Fitted], th: Thresholds) -> Fitte
 
 
 def search(study: Study, singles: Sequence[Candidate], budget: fitmod.Budget, workers=None,
-           progress: bool = True, bar=None, max_components: int = MAX_COMPONENTS,
-           compound: bool = True) -> SearchResult:
+           progress: bool = True, bar=None, max_components: int = MAX_COMPONENTS) -> SearchResult:
     nominal_score = study.evaluate([study.nominal] * _n_held(study))
-    nominal_costs = [float(np.sum(np.asarray(p.residual(study.nominal)) ** 2)) for p in study.problems]
     single = _fit_joint(study, [(c,) for c in singles], None, budget, workers, progress, bar)
-    for f in single:
-        f.nominal_cost = sum(nominal_costs)
     th = study.thresholds([nominal_score] + [f.score for f in single])
     res = SearchResult(nominal_score, single, thresholds=th)
     res.steps.append([(f, passes(nominal_score, f.score, th)) for f in single])
@@ -221,7 +215,7 @@ def search(study: Study, singles: Sequence[Candidate], budget: fitmod.Budget, wo
     current = _refine_forms(study, current, nominal_score, th, budget, workers, progress, bar, res)
     res.accepted.append(current)
     jb = fitmod.Budget(0, 0, 1, budget.ls_per_param, budget.name + "-joint")
-    while compound and len(current.model) < max_components and not th.at_noise(current.score):
+    while len(current.model) < max_components and not th.at_noise(current.score):
         used = {c.name for c in current.model}
         rest = [c for c in singles if c.name not in used]
         if not rest:
