@@ -258,11 +258,17 @@ def cmd_evaluate(a: argparse.Namespace) -> int:
 
 
 def cmd_bench(a: argparse.Namespace) -> int:
-    from .benchmark.speed import format_speed, run_speed
-
     check_target(a.json, "--json")
-    result = run_speed(quick=a.quick)
-    print(format_speed(result))
+    if a.which == "accuracy":
+        from .benchmark.accuracy import format_accuracy, run_accuracy
+
+        result = run_accuracy(duration_s=a.duration, progress=True)
+        print(format_accuracy(result))
+    else:
+        from .benchmark.speed import format_speed, run_speed
+
+        result = run_speed(quick=a.quick)
+        print(format_speed(result))
     if a.json:
         write_json(a.json, result)
     return 0
@@ -411,10 +417,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="accept effect values outside the catalogue's documented ranges")
     p.set_defaults(func=cmd_evaluate)
 
-    p = sub.add_parser("bench", help="speed benchmarks", description="Speed figures, measured in this process "
-                       "against references measured in the same run.")
-    p.add_argument("which", choices=("speed",))
-    p.add_argument("--quick", action="store_true", help="shorter timing windows")
+    p = sub.add_parser("bench", help="speed and integration-accuracy benchmarks",
+                       description="speed: figures measured in this process against references measured in the "
+                       "same run. accuracy: the internal step's TFE and s_tx errors over the operating envelope "
+                       "against a 20 kHz reference.")
+    p.add_argument("which", choices=("speed", "accuracy"))
+    p.add_argument("--quick", action="store_true", help="(speed) shorter timing windows")
+    p.add_argument("--duration", type=_positive, default=30.0, help="(accuracy) seconds per run (default 30)")
     p.add_argument("--json", metavar="OUT")
     p.set_defaults(func=cmd_bench)
 

@@ -27,9 +27,9 @@ from .randomize import Randomization
 from .registration import CONTROL_HZ, EPISODE_S
 from .rewards import WdReward
 from .sensors import F_HP_DEFAULT, NO, OBS_LIMITS, OBS_NAMES, O_A_SEAT, O_U_PREV, O_X_REL
-from .simulate import (INTERNAL_HZ, NREC, R_U, ST_CONTACT, ST_U, ST_X_MAX, ST_X_MIN, W_K, W_NSUB,
-                       W_POLE, W_SPC, W_TS, W_XSOFT, env_reset, env_step, env_step_record, padded_wd_sos,
-                       substeps, workspace_size, workspace_views)
+from .simulate import (INTERNAL_HZ, NREC, R_U, W_K, W_NSUB, W_POLE, W_SPC, W_STOP_PEN, W_STROKE_PEN, W_TS,
+                       W_WD_SCALE, W_XSOFT, env_reset, env_step, env_step_record, padded_wd_sos, substeps,
+                       workspace_size, workspace_views)
 
 Range = float | tuple[float, float]
 
@@ -128,7 +128,9 @@ class SeatSuspensionEnv(gym.Env):
     episode_s         ``30.0``               episode length, s
     control_hz        ``100.0``              control rate, Hz (a divisor of ``sample_hz``)
     sample_hz         ``1000.0``             sensor / excitation sample rate, Hz
-    internal_hz       ``2000.0``             lowest RK4 rate, Hz (sub-steps per sample)
+    internal_hz       ``1000.0``             lowest RK4 rate, Hz (sub-steps per sample); a
+                                             plant with free play or a compliant mount
+                                             gets at least 2 kHz (``bench accuracy``)
     stop_penalty      ``0.5``                reward weight of the squared stop penetration,
                                              (m/s^2)^2 per mm^2
     stroke_penalty    ``0.0``                reward weight of the squared excursion beyond
@@ -230,6 +232,11 @@ class SeatSuspensionEnv(gym.Env):
         self._W[W_SPC], self._W[W_TS], self._W[W_NSUB] = self.samples_per_step, self.Ts, self.n_sub
         self._W[W_POLE] = highpass_pole(self.f_hp, self.Ts)
         self._W[W_XSOFT] = self.x_soft
+        self._W[W_WD_SCALE] = 1.0
+        #: the jitted step computes the default reward itself; another reward_fn is called on its statistics
+        self._jit_reward = type(self.reward_fn) is WdReward
+        if self._jit_reward:
+            self._W[W_STOP_PEN], self._W[W_STROKE_PEN] = self.reward_fn.stop_penalty, self.reward_fn.stroke_penalty
         self._views["sos"][:] = padded_wd_sos(self.sample_hz)
         self._views["obs_hi"][:] = self._obs_hi
         self._views["P"][:] = P
@@ -239,7 +246,6 @@ class SeatSuspensionEnv(gym.Env):
         self._history: list[np.ndarray] = []
         self.load_kg = self.load_range[0]
         self.rms_ms2 = self.rms_range[0]
-        self._x_max = self._x_min = 0.0
         self._steps_left = -1  # never reset
         self.record = bool(record)
         self._rec = np.zeros((0, NREC))
@@ -302,9 +308,8 @@ class SeatSuspensionEnv(gym.Env):
             raise InputError(f"reset: {exc}") from None
         self._rec = np.zeros((self._a_base.size, NREC)) if self.record else np.zeros((0, NREC))
         env_reset(self._W, self._a_base, self._out, self._rec)
-        self._wd_scale = self.wd_scale_for(self._a_base)
+        self._wd_scale = self._W[W_WD_SCALE] = self.wd_scale_for(self._a_base)
         self._steps_left = (self._a_base.size - 1) // self.samples_per_step
-        self._x_max = self._x_min = 0.0
         self._history = [self._out.copy()] if self.render_mode else []
         info = {"load_kg": self.load_kg, "rms_ms2": self.rms_ms2, "excitation_seed": exc_seed}
         if ep.draws:
@@ -312,41 +317,44 @@ class SeatSuspensionEnv(gym.Env):
         return self._out.copy(), info
 
     def step(self, action):
-        try:
-            a = action if isinstance(action, np.ndarray) else np.asarray(action, dtype=np.float64)
-            if action is None or a.size != 1 or a.dtype == object:
-                raise ValueError
-            u = float(a.flat[0])
-        except (TypeError, ValueError):
-            raise InputError(f"SeatSuspension-v0.step: action must be one voltage in V, got {_short(action)}") \
-                from None
+        if type(action) is np.ndarray and action.size == 1 and action.dtype.kind == "f":
+            u = action.item()
+        else:
+            u = self._action_volts(action)
         if u != u:
             raise InputError("SeatSuspension-v0.step: action is NaN (a voltage in V was expected)")
         if self._steps_left <= 0:
             when = "before the first reset()" if self._steps_left < 0 else "after the episode ended; call reset()"
             raise RuntimeError(f"SeatSuspension-v0.step called {when}")
-        clipped = not (self._u_lo <= u <= self._u_hi)
         if self.record:
-            env_step_record(self._W, self._a_base, self._out, u, self._rec)
+            reward, r_wd, r_stop, u_applied, contact, s_tx = env_step_record(self._W, self._a_base, self._out, u,
+                                                                             self._rec)
         else:
-            env_step(self._W, self._a_base, self._out, u)
+            reward, r_wd, r_stop, u_applied, contact, s_tx = env_step(self._W, self._a_base, self._out, u)
+        if not self._jit_reward:
+            reward, r_wd, r_stop = self.reward_fn(self._stats.tolist(), self._wd_scale)
         self._steps_left -= 1
-        st = self._stats.tolist()
-        reward, r_wd, r_stop = self.reward_fn(st, self._wd_scale)
-        if st[ST_X_MAX] > self._x_max:
-            self._x_max = st[ST_X_MAX]
-        if st[ST_X_MIN] < self._x_min:
-            self._x_min = st[ST_X_MIN]
-        truncated = self._steps_left <= 0
         if not math.isfinite(reward):
             raise RuntimeError(f"SeatSuspension-v0: the plant's state became non-finite at t = "
                                f"{(self._W[W_K]) * self.Ts:.3f} s (load {self.load_kg:g} kg): the plant's "
                                "parameters or effects make it unstable")
         if self._history:
             self._history.append(self._out.copy())
-        info = {"reward_wd": r_wd, "reward_stop": r_stop, "u_applied": st[ST_U], "u_clipped": clipped,
-                "stop_contact": st[ST_CONTACT] > 0.0, "s_tx_mm": (self._x_max - self._x_min) * 1e3}
-        return self._out.copy(), reward, False, truncated, info
+        info = {"reward_wd": r_wd, "reward_stop": r_stop, "u_applied": u_applied,
+                "u_clipped": not (self._u_lo <= u <= self._u_hi), "stop_contact": contact, "s_tx_mm": s_tx}
+        return self._out.copy(), reward, False, self._steps_left <= 0, info
+
+    @staticmethod
+    def _action_volts(action) -> float:
+        """The voltage of any other action (a list, a 0-d or integer array, a number)."""
+        try:
+            a = action if isinstance(action, np.ndarray) else np.asarray(action, dtype=np.float64)
+            if action is None or a.size != 1 or a.dtype == object:
+                raise ValueError
+            return float(a.flat[0])
+        except (TypeError, ValueError):
+            raise InputError(f"SeatSuspension-v0.step: action must be one voltage in V, got {_short(action)}") \
+                from None
 
     # ------------------------------------------------------------------ render
     def render(self):

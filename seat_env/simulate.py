@@ -23,12 +23,13 @@ from .excitation import Excitation
 from .filters import highpass_pole, highpass_step, sos_step
 from .params import PlantParams
 from .plant import kernel as K
-from .plant.kernel import P_X_STOP, S_V, S_VS, S_X, advance_sample, clip_u, start
+from .plant.kernel import P_X_STOP, S_V, S_VS, S_X, advance_sample, clip_u, load_y, start
 from .runs import MeasuredRun
 from .sensors import F_HP_DEFAULT, NO, O_A_BASE, O_A_SEAT, O_U_PREV, O_V_ABS, O_V_REL, O_X_REL
 
-#: Lowest internal integration rate, Hz (sub-steps per sample = ceil(rate / fs)).
-INTERNAL_HZ = 2000.0
+#: Lowest internal integration rate, Hz (sub-steps per sample = ceil(rate / fs));
+#: a plant that needs more gets more (:func:`seat_env.plant.kernel.min_internal_hz`).
+INTERNAL_HZ = 1000.0
 
 # ---- controller-side state E (sensors and the reward's Wd filter) ----
 E_VABS, E_VABS_RAW, E_U_PREV, E_A_SEAT, E_WD = 0, 1, 2, 3, 4
@@ -84,16 +85,17 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     soft2 = 0.0
     x_max = -np.inf
     x_min = np.inf
-    recording = rec.shape[0] > 0
+    recording = rec is not None and rec.shape[0] > 0
+    y = load_y(S)
     for j in range(n):
         k = k0 + j
-        k1, a_seat, f_mr = advance_sample(S, P, k1, a_base[k], a_base[k + 1], u_cmd, Ts, n_sub)
-        v_abs = S[S_V] + S[S_VS]
+        y, k1, a_seat, f_mr = advance_sample(S, P, y, k1, a_base[k], a_base[k + 1], u_cmd, Ts, n_sub)
+        v_abs = y[1] + S[S_VS]
         E[E_VABS] = highpass_step(E[E_VABS], v_abs, E[E_VABS_RAW], pole)
         E[E_VABS_RAW] = v_abs
         aw = sos_step(sos, E[E_WD:], a_seat)
         sum_aw2 += aw * aw
-        x = S[S_X]
+        x = y[0]
         depth = abs(x) - x_stop
         if depth > 0.0:
             contact += 1.0
@@ -123,7 +125,9 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
 # ---- the env's workspace: every array of one plant's control step in one buffer,
 # so that a Python-side env step crosses into numba with four arguments ----
 W_K, W_SPC, W_TS, W_NSUB, W_POLE, W_XSOFT = 0, 1, 2, 3, 4, 5
-W_HEAD = 8
+#: the default reward's weights (rewards.WdReward) and the episode's x range so far
+W_WD_SCALE, W_STOP_PEN, W_STROKE_PEN, W_X_MAX, W_X_MIN = 6, 7, 8, 9, 10
+W_HEAD = 12
 W_P = W_HEAD
 W_SOS = W_P + K.NP
 W_E = W_SOS + 18
@@ -157,10 +161,21 @@ def _export_obs(obs, hi, out):
 
 
 @njit(**_HOT)
+def wd_reward(stats, wd_scale, stop_penalty, stroke_penalty):
+    """:class:`seat_env.rewards.WdReward` of one step's ``stats``: ``(r, r_wd, r_stop)``."""
+    n = stats[ST_N]
+    r_wd = -stats[ST_SUM_AW2] / n * wd_scale
+    r_stop = -(stop_penalty * stats[ST_DEPTH2] + stroke_penalty * stats[ST_SOFT2]) * 1e6 / n
+    return r_wd + r_stop, r_wd, r_stop
+
+
+@njit(**_HOT)
 def env_step_record(W, a_base, out, u, rec):
     """One env step on workspace ``W``: hold ``u`` over the next ``W[W_SPC]`` samples,
     advance the sample index, write the clipped observation to ``out`` (float32)
-    and, if ``rec`` has rows, the trajectory of the step's samples."""
+    and, if ``rec`` is an array with rows (not None), the trajectory of the step's samples. Returns the
+    default reward's terms and the step's books: ``(r, r_wd, r_stop, u_applied,
+    stop_contact, s_tx_mm)``, s_tx over the episode so far."""
     P, sos, E, stats, obs, hi, S = _views(W)
     k0 = int(W[W_K])
     n = int(W[W_SPC])
@@ -168,12 +183,16 @@ def env_step_record(W, a_base, out, u, rec):
                  rec)
     W[W_K] = k0 + n
     _export_obs(obs, hi, out)
+    W[W_X_MAX] = max(W[W_X_MAX], stats[ST_X_MAX])
+    W[W_X_MIN] = min(W[W_X_MIN], stats[ST_X_MIN])
+    r, r_wd, r_stop = wd_reward(stats, W[W_WD_SCALE], W[W_STOP_PEN], W[W_STROKE_PEN])
+    return r, r_wd, r_stop, stats[ST_U], stats[ST_CONTACT] > 0.0, (W[W_X_MAX] - W[W_X_MIN]) * 1e3
 
 
 @njit(**_HOT)
 def env_step(W, a_base, out, u):
     """:func:`env_step_record` without a trajectory."""
-    env_step_record(W, a_base, out, u, np.empty((0, NREC)))
+    return env_step_record(W, a_base, out, u, None)
 
 
 @njit(**_HOT)
@@ -182,6 +201,8 @@ def env_reset(W, a_base, out, rec):
     P, sos, E, stats, obs, hi, S = _views(W)
     S[:] = 0.0
     W[W_K] = 0.0
+    W[W_X_MAX] = 0.0
+    W[W_X_MIN] = 0.0
     reset_observer(S, E, P, a_base[0], obs)
     _export_obs(obs, hi, out)
     if rec.shape[0] > 0:
@@ -190,22 +211,33 @@ def env_reset(W, a_base, out, rec):
         rec[0, R_U] = 0.0
 
 
-@njit(cache=True, parallel=True)
-def env_step_batch(W, a_base, out, u, active):
-    """:func:`env_step` for every row ``b`` of ``W`` with ``active[b]``, in threads."""
-    no_rec = np.empty((0, NREC))  # one allocation per call, not one per plant in the threads
-    for b in prange(W.shape[0]):
-        if active[b]:
-            env_step_record(W[b], a_base[b], out[b], u[b], no_rec)
+#: Columns of the batched step's results (those of :func:`env_step_record`).
+RES_R, RES_R_WD, RES_R_STOP, RES_U, RES_CONTACT, RES_S_TX = range(6)
+NRES = 6
 
 
 @njit(**_HOT)
-def env_step_batch_serial(W, a_base, out, u, active):
+def _step_row(W, a_base, out, u, res):
+    r, r_wd, r_stop, u_applied, contact, s_tx = env_step_record(W, a_base, out, u, None)
+    res[RES_R], res[RES_R_WD], res[RES_R_STOP] = r, r_wd, r_stop
+    res[RES_U], res[RES_CONTACT], res[RES_S_TX] = u_applied, 1.0 if contact else 0.0, s_tx
+
+
+@njit(cache=True, parallel=True)
+def env_step_batch(W, a_base, out, u, active, res):
+    """:func:`env_step` for every row ``b`` of ``W`` with ``active[b]``, in threads;
+    row ``b`` of ``res`` (N x NRES) gets its results."""
+    for b in prange(W.shape[0]):
+        if active[b]:
+            _step_row(W[b], a_base[b], out[b], u[b], res[b])
+
+
+@njit(**_HOT)
+def env_step_batch_serial(W, a_base, out, u, active, res):
     """:func:`env_step_batch` on the calling thread (cheaper for small batches)."""
-    no_rec = np.empty((0, NREC))
     for b in range(W.shape[0]):
         if active[b]:
-            env_step_record(W[b], a_base[b], out[b], u[b], no_rec)
+            _step_row(W[b], a_base[b], out[b], u[b], res[b])
 
 
 @njit(**_HOT)
@@ -352,14 +384,13 @@ def rollout_criteria(params, loads, a_bases, controllers, setup: Setup) -> list[
 
 
 def _run_from_rec(name: str, a_base: np.ndarray, rec: np.ndarray, u: np.ndarray, fs: float,
-                  meta: dict) -> MeasuredRun:
-    """A measured run whose columns are rows of one contiguous copy of ``rec`` (N x >= NR)."""
-    cols = np.ascontiguousarray(rec[:, :K.NR].T)
-    t = np.arange(a_base.size) / fs
-    return MeasuredRun(name=name, t=t, a_base=np.array(a_base, dtype=float), a_seat=cols[K.R_A_SEAT],
-                       x_rel=cols[K.R_X], u=np.array(u, dtype=float), meta=meta,
-                       extra={"i": cols[K.R_I], "f_damper": cols[K.R_F_MR], "v_rel": cols[K.R_V],
-                              "v_abs": cols[K.R_V_ABS]})
+                  meta: dict, t: np.ndarray | None = None) -> MeasuredRun:
+    """A measured run whose columns are views of ``rec`` (N x >= NR; no copies)."""
+    t = np.arange(a_base.size) / fs if t is None else t
+    return MeasuredRun(name=name, t=t, a_base=np.array(a_base, dtype=float), a_seat=rec[:, K.R_A_SEAT],
+                       x_rel=rec[:, K.R_X], u=np.array(u, dtype=float), meta=meta,
+                       extra={"i": rec[:, K.R_I], "f_damper": rec[:, K.R_F_MR], "v_rel": rec[:, K.R_V],
+                              "v_abs": rec[:, K.R_V_ABS]})
 
 
 def replay_arrays(params: PlantParams, load_kg: float, a_base: np.ndarray, u: np.ndarray, fs: float,
@@ -379,6 +410,4 @@ def replay(params: PlantParams, run: MeasuredRun, internal_hz: float = INTERNAL_
     rec = replay_arrays(params, run.load_kg, run.a_base, run.u, run.fs, internal_hz)
     meta = dict(run.meta)
     meta["notes"] = (f"seat-env replay of {run.name} through the model; " + str(run.meta.get("notes", ""))).strip()
-    result = _run_from_rec(run.name, run.a_base, rec, run.u, run.fs, meta)
-    result.t = run.t.copy()
-    return result
+    return _run_from_rec(run.name, run.a_base, rec, run.u, run.fs, meta, t=run.t.copy())

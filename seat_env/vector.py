@@ -19,11 +19,12 @@ from gymnasium.vector.utils import batch_space
 from .env import SeatSuspensionEnv
 from .errors import InputError
 from .excitation import white_noise_batch
+from .memory import VECTOR_BYTES_PER_SAMPLE, check_memory
 from .plant import kernel as K
 from .rewards import WdReward
 from .sensors import NO
-from .simulate import (ST_CONTACT, ST_U, ST_X_MAX, ST_X_MIN, W_OBS,
-                       W_P, W_S, W_SOS, W_ST, env_reset, env_step_batch, env_step_batch_serial,
+from .simulate import (NRES, RES_CONTACT, RES_R, RES_R_STOP, RES_R_WD, RES_S_TX, RES_U, W_OBS, W_P, W_S,
+                       W_SOS, W_ST, W_WD_SCALE, env_reset, env_step_batch, env_step_batch_serial,
                        workspace_size)
 
 _NO_REC = np.zeros((0, K.NR + 1))
@@ -64,8 +65,11 @@ class SeatSuspensionVectorEnv(VectorEnv):
         self.observation_space = batch_space(t.observation_space, self.num_envs)
         self.action_space = batch_space(t.action_space, self.num_envs)
         self.params = t.params
-        self._wdr = isinstance(t.reward_fn, WdReward)
+        self._wdr = type(t.reward_fn) is WdReward
         n = self.num_envs
+        check_memory(n * t.n_samples * VECTOR_BYTES_PER_SAMPLE,
+                     f"SeatSuspension-v0 vector env: {n} envs x {t.episode_s:g} s episodes",
+                     "use fewer envs (--n-envs) or a shorter episode_s")
         ws = t._W.size
         self._state_len = ws - W_S
         assert ws == workspace_size(self._state_len)
@@ -75,8 +79,7 @@ class SeatSuspensionVectorEnv(VectorEnv):
         self._u = np.zeros(n)
         self._active = np.ones(n, dtype=bool)
         self._steps_left = np.zeros(n, dtype=np.int64)
-        self._x_max = np.zeros(n)
-        self._x_min = np.zeros(n)
+        self._res = np.zeros((n, NRES))
         self._autoreset = np.zeros(n, dtype=bool)
         self._rngs: list[np.random.Generator] = [seeding.np_random(None)[0] for _ in range(n)]
         self.load_kg = np.zeros(n)
@@ -114,10 +117,8 @@ class SeatSuspensionVectorEnv(VectorEnv):
                 self.draws[k][i] = v
             env_reset(self._W[i], self._a_base[i], self._out[i], _NO_REC)
             self.load_kg[i], self.rms_ms2[i] = ep.load_kg, ep.rms_ms2
-            self._wd_scale[i] = t.wd_scale_for(self._a_base[i])
+            self._wd_scale[i] = self._W[i, W_WD_SCALE] = t.wd_scale_for(self._a_base[i])
         self._steps_left[rows] = self._steps_per_episode
-        self._x_max[rows] = 0.0
-        self._x_min[rows] = 0.0
         self._autoreset[rows] = False
 
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
@@ -152,21 +153,20 @@ class SeatSuspensionVectorEnv(VectorEnv):
         resetting = self._autoreset.copy() if mode is AutoresetMode.NEXT_STEP else np.zeros(self.num_envs, bool)
         self._u[:] = u
         np.logical_not(resetting, out=self._active)
-        self._step_kernel(self._W, self._a_base, self._out, self._u, self._active)
-        st = self._W[:, W_ST:W_OBS]
+        res = self._res
+        self._step_kernel(self._W, self._a_base, self._out, self._u, self._active, res)
         if self._wdr:
-            rewards, r_wd, r_stop = self.template.reward_fn.batch(st, self._wd_scale)
+            rewards, r_wd, r_stop = res[:, RES_R].copy(), res[:, RES_R_WD].copy(), res[:, RES_R_STOP].copy()
         else:
+            st = self._W[:, W_ST:W_OBS]
             rwd = [self.template.reward_fn(row.tolist(), sc) for row, sc in zip(st, self._wd_scale)]
             rewards, r_wd, r_stop = (np.array(c) for c in zip(*rwd))
-        np.maximum(self._x_max, st[:, ST_X_MAX], out=self._x_max)
-        np.minimum(self._x_min, st[:, ST_X_MIN], out=self._x_min)
         self._steps_left -= self._active
         truncated = (self._steps_left <= 0) & self._active
         terminated = np.zeros(self.num_envs, dtype=bool)
         infos: dict[str, Any] = {
-            "reward_wd": r_wd, "reward_stop": r_stop, "u_applied": st[:, ST_U].copy(), "u_clipped": clipped,
-            "stop_contact": st[:, ST_CONTACT] > 0, "s_tx_mm": (self._x_max - self._x_min) * 1e3}
+            "reward_wd": r_wd, "reward_stop": r_stop, "u_applied": res[:, RES_U].copy(), "u_clipped": clipped,
+            "stop_contact": res[:, RES_CONTACT] > 0, "s_tx_mm": res[:, RES_S_TX].copy()}
         if resetting.any():
             rows = np.flatnonzero(resetting)
             self._reset_rows(rows, None)
@@ -175,6 +175,7 @@ class SeatSuspensionVectorEnv(VectorEnv):
                 infos[key][rows] = 0.0
             infos["stop_contact"][rows] = False
             infos["u_clipped"][rows] = False
+            infos["s_tx_mm"][rows] = 0.0
         obs = self._out.copy()
         if mode is AutoresetMode.SAME_STEP and truncated.any():
             rows = np.flatnonzero(truncated)

@@ -131,6 +131,31 @@ def test_reward_terms_in_info():
     assert seen_stop, "2 m/s^2 at 0 V should reach the stops"
 
 
+def test_the_jitted_reward_equals_rewards_wdreward_and_a_custom_reward_fn_is_called():
+    """The step kernel computes the default reward itself: the same numbers as
+    WdReward on the step's statistics, the path every other reward_fn takes."""
+    from seat_env.rewards import WdReward
+
+    calls = []
+
+    def mine(stats, wd_scale):
+        calls.append(1)
+        return WdReward(1.0, 0.3)(stats, wd_scale)
+
+    kw = dict(rms_ms2=2.0, load_kg=55.0, normalize_wd=True, x_soft=0.006)
+    fast = SeatSuspensionEnv(stop_penalty=1.0, stroke_penalty=0.3, **kw)
+    slow = SeatSuspensionEnv(reward_fn=mine, **kw)
+    for env in (fast, slow):
+        env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    for _ in range(800):
+        a = rng.uniform(0, 10, 1).astype(np.float32)
+        o1, r1, _, t1, i1 = fast.step(a)
+        o2, r2, _, t2, i2 = slow.step(a)
+        assert (r1, i1, t1) == (r2, i2, t2) and np.array_equal(o1, o2)
+    assert len(calls) == 800 and i1["reward_stop"] < 0
+
+
 def test_a_million_random_actions_do_not_blow_up():
     env = SeatSuspensionEnv(rms_ms2=(0.8, 2.0))
     rng = np.random.default_rng(1)

@@ -6,7 +6,7 @@ import pytest
 from seat_env.excitation import white_noise
 from seat_env.params import PlantParams
 from seat_env.plant import kernel as K
-from seat_env.simulate import Controller, Setup, replay_arrays, rollout_criteria
+from seat_env.simulate import Controller, Setup, replay_arrays, rollout_criteria, substeps
 
 from conftest import sine_response
 
@@ -136,13 +136,23 @@ def test_fast_tanh_is_tanh():
 
 
 def test_halving_the_step_changes_tfe_by_less_than_0_2_percent(paper):
-    a = [white_noise(r, 60.0, FS, seed=9).a_base for r in (1.02, 1.91)]
-    ctrl = [Controller("skyhook")] * 2
-    coarse = rollout_criteria(paper, [55.0, 55.0], a, ctrl, Setup(fs=FS, internal_hz=2000.0))
-    fine = rollout_criteria(paper, [55.0, 55.0], a, ctrl, Setup(fs=FS, internal_hz=4000.0))
-    for c, f in zip(coarse, fine):
-        assert abs(c.tfe / f.tfe - 1) < 0.002
-        assert abs(c.s_tx_mm / f.s_tx_mm - 1) < 0.002
+    """At the default step (1 kHz, or the plant's own minimum rate) against half of
+    it, for the nominal and every effect parameter at both ends of its range."""
+    from seat_env.benchmark.accuracy import envelope_plants
+
+    plants = envelope_plants(paper)
+    a = [white_noise(r, 20.0, FS, seed=9).a_base for r in (1.02, 1.91)]
+    n_default = [K.substeps_for(K.pack(p, 55.0), 1 / FS, substeps(FS)) for _, p in plants]
+    for n in sorted(set(n_default)):
+        group = [p for (_, p), k in zip(plants, n_default) if k == n]
+        args = ([p for p in group for _ in a], [55.0] * 2 * len(group), a * len(group),
+                [Controller("skyhook")] * 2 * len(group))
+        coarse = rollout_criteria(*args, Setup(fs=FS))
+        fine = rollout_criteria(*args, Setup(fs=FS, internal_hz=2 * n * FS))
+        for c, f in zip(coarse, fine):
+            assert abs(c.tfe / f.tfe - 1) < 0.002
+            assert abs(c.s_tx_mm / f.s_tx_mm - 1) < 0.002
+    assert set(n_default) == {1, 2, 4}
 
 
 def test_batch_equals_single(paper):
@@ -152,7 +162,7 @@ def test_batch_equals_single(paper):
     P = np.stack([K.pack(paper, 70.0)] * 3)
     S = K.new_state(P, 1 / FS)
     rec = np.zeros((3, a.size, K.NR))
-    K.integrate_batch(S, P, np.stack([a] * 3), np.stack([u] * 3), 1 / FS, 2, rec)
+    K.integrate_batch(S, P, np.stack([a] * 3), np.stack([u] * 3), 1 / FS, substeps(FS), rec)
     for r in rec:
         assert np.array_equal(r, single)
 

@@ -8,7 +8,7 @@ band_hz: [0.5, 10.0]
 episode_s: 30.0
 control_hz: 100.0
 sample_hz: 1000.0
-internal_hz: 2000.0
+internal_hz: 1000.0      # lowest RK4 rate, Hz; plants with free play or a compliant mount get >= 2 kHz
 stop_penalty: 0.5           # (m/s^2)^2 per mm^2 of stop penetration, squared and averaged
 f_hp: 0.05                  # Hz, corner of the absolute-velocity estimator
 stroke_penalty: 0.0         # (m/s^2)^2 per mm^2 beyond +-x_soft (off)

@@ -17,11 +17,11 @@ import numpy as np
 from ..config import load_config
 from ..excitation import white_noise
 from ..params import PlantParams, load_params
-from ..simulate import Controller, Setup, rollout_criteria
+from ..simulate import INTERNAL_HZ, Controller, Setup, rollout_criteria
 
 #: How the benchmark (and the calibration) simulate: 1 kHz sensors, the law
-#: deciding at every sample, RK4 at 2 kHz, v_abs estimator at 0.05 Hz.
-BENCH_SETUP = Setup(fs=1000.0, control_hz=None, internal_hz=2000.0, f_hp=0.05)
+#: deciding at every sample, RK4 at the default internal rate (1 kHz for the rigid plant), v_abs estimator at 0.05 Hz.
+BENCH_SETUP = Setup(fs=1000.0, control_hz=None, internal_hz=INTERNAL_HZ, f_hp=0.05)
 BENCH_SEEDS = (101, 102, 103, 104, 105)
 BENCH_DURATION_S = 120.0
 

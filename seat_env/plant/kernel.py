@@ -56,8 +56,8 @@ _INLINE = dict(cache=True, fastmath=_FM, inline="always")
  P_A1, P_A0, P_B2, P_B1, P_B0, P_INV_T_MR, P_K_MR,
  P_INV_MB1, P_KB1, P_CB1, P_INV_MB2, P_KB2, P_CB2,
  P_DELAY, P_F_ST, P_INV_V_ST, P_GAP, P_K_MOUNT, P_C_MOUNT, P_SERIES,
- P_G_SKY, P_M_SEAT, P_FP_HOLD, P_DRIVER_TAU) = range(39)
-NP = 39
+ P_G_SKY, P_M_SEAT, P_FP_HOLD, P_DRIVER_TAU, P_MIN_RATE) = range(40)
+NP = 40
 
 # ---- state vector layout ----
 S_X, S_V, S_Z, S_I, S_XD, S_XB1, S_VB1, S_XB2, S_VB2, S_VS, S_K, S_UF = range(12)
@@ -106,7 +106,34 @@ def pack(params, load_kg: float) -> np.ndarray:
     P[P_K_MOUNT] = p.k_mount if math.isfinite(p.k_mount) else K_CONTACT
     P[P_C_MOUNT] = p.c_mount if math.isfinite(p.k_mount) else 0.0
     P[P_G_SKY] = p.g_sky
+    P[P_MIN_RATE] = min_internal_hz(p)
     return P
+
+
+#: Internal rates, Hz, below which a plant's TFE or s_tx moves by more than 1e-4
+#: (``seat-env bench accuracy``). The rigid plant meets it at one RK4 step per
+#: 1 kHz sample, every effect at the ends of its range included; a damper behind a
+#: series element (free play, a compliant mount) does not: its piston's velocity
+#: switches with the contact, and RK4 converges at first order across it.
+SERIES_MIN_HZ = 2000.0
+#: A piston held inside its clearance slides along the contact boundary; finer
+#: steps shrink its error but no affordable rate brings it below 1e-4.
+HELD_PISTON_MIN_HZ = 4000.0
+
+
+def min_internal_hz(params) -> float:
+    """The lowest internal RK4 rate, Hz, that plant ``params`` needs (0: any)."""
+    if params.free_play_m > 0.0 and params.free_play_hold > 0.0:
+        return HELD_PISTON_MIN_HZ
+    if params.free_play_m > 0.0 or math.isfinite(params.k_mount):
+        return SERIES_MIN_HZ
+    return 0.0
+
+
+def substeps_for(P: np.ndarray, Ts: float, n_sub: int) -> int:
+    """RK4 sub-steps per sample of period ``Ts`` for the plant ``P``: at least
+    ``n_sub`` and at least its own minimum rate (the kernel applies the same rule)."""
+    return max(int(n_sub), int(math.ceil(float(np.max(P[..., P_MIN_RATE])) * Ts - 1e-9)))
 
 
 def ring_length(delay_s: float, Ts: float) -> int:
@@ -135,8 +162,10 @@ def tanh_fast(x):
     if x <= -9.5:
         return -1.0
     s = x * x
-    num = _TP[0] + s * (_TP[1] + s * (_TP[2] + s * (_TP[3] + s * _TP[4])))
-    den = 1.0 + s * (_TQ[0] + s * (_TQ[1] + s * (_TQ[2] + s * _TQ[3])))
+    s2 = s * s
+    # Estrin's scheme: shorter dependency chains than Horner's (the kernel is latency-bound)
+    num = (_TP[0] + s * _TP[1]) + s2 * ((_TP[2] + s * _TP[3]) + s2 * _TP[4])
+    den = (1.0 + s * _TQ[0]) + s2 * ((_TQ[1] + s * _TQ[2]) + s2 * _TQ[3])
     r = x * num / den
     return min(1.0, max(-1.0, r))
 
@@ -285,11 +314,69 @@ def start(S, P, ab, u):
 
 
 @njit(**_INLINE)
-def advance_sample(S, P, k1, a0, a1, u_cmd, Ts, n_sub):
+def contact_side(y, P):
+    """Which side of each non-smooth boundary the state ``y`` is on (a small code:
+    off / on either limit stop, times off / in either free-play contact)."""
+    xs = P[P_X_STOP]
+    code = 1 if y[0] > xs else (2 if y[0] < -xs else 0)
+    g = P[P_GAP]
+    if g > 0.0 and P[P_SERIES] > 0.0:
+        e = y[0] - y[4]
+        code += 3 if e > g else (6 if e < -g else 0)
+    return code
+
+
+@njit(**_INLINE)
+def _boundary(y, P, stop):
+    """Signed distance to the limit stops (``stop``) or into the free play's contact."""
+    if stop:
+        return abs(y[0]) - P[P_X_STOP]
+    return abs(y[0] - y[4]) - P[P_GAP]
+
+
+@njit(**_HOT)
+def _split_step(y, k1, y_end, ta, da, u, h, P, stop):
+    """The RK4 sub-step from ``y`` (derivative ``k1``) that ended at ``y_end`` on the
+    other side of a contact boundary, redone as two steps meeting at the crossing
+    (secant on the boundary's distance); returns its end state, derivative, a_seat, F_mr."""
+    g0 = _boundary(y, P, stop)
+    g1 = _boundary(y_end, P, stop)
+    th = min(1.0, max(0.0, g0 / (g0 - g1))) if g0 != g1 else 0.5
+    ym, km, _, _ = rk4_step(y, k1, ta + 0.5 * th * da, ta + th * da, u, th * h, P)
+    return rk4_step(ym, km, ta + 0.5 * (1.0 + th) * da, ta + da, u, (1.0 - th) * h, P)
+
+
+@njit(**_INLINE)
+def _substeps(S, P, y, k1, k, a0, a1, u_now, Ts, n_sub, delayed):
+    """``n_sub`` RK4 sub-steps over sample ``k``. A sub-step that crosses a contact
+    boundary (where the stop's damping switches on, a jump that costs fixed-step
+    RK4 its order) is split where the crossing lies, so that no RK4 stage
+    straddles the jump."""
+    h = Ts / n_sub
+    a_seat = 0.0
+    f_mr = 0.0
+    da = (a1 - a0) / n_sub
+    side = contact_side(y, P)
+    for j in range(n_sub):
+        u = _delayed_u(S, P, k, j, n_sub, Ts) if delayed else u_now
+        k1 = _with_di(k1, y, u, P)
+        ta = a0 + da * j
+        yn, k1n, a_seat, f_mr = rk4_step(y, k1, ta + 0.5 * da, ta + da, u, h, P)
+        new_side = contact_side(yn, P)
+        if new_side != side:
+            yn, k1n, a_seat, f_mr = _split_step(y, k1, yn, ta, da, u, h, P, (side % 3) != (new_side % 3))
+            new_side = contact_side(yn, P)
+        y, k1, side = yn, k1n, new_side
+    return y, k1, a_seat, f_mr
+
+
+@njit(**_INLINE)
+def advance_sample(S, P, y, k1, a0, a1, u_cmd, Ts, n_sub):
     """Integrate one sample period (``a_base`` from ``a0`` to ``a1``, command
-    ``u_cmd`` held) from the state in ``S`` whose derivative is ``k1``.
-    Returns ``(k1_next, a_seat, F_mr)`` at the end of the sample."""
+    ``u_cmd`` held) from the state in ``S`` whose derivative is ``k1``, in
+    ``n_sub`` RK4 sub-steps or more if the plant needs them (``P_MIN_RATE``). Returns ``(k1_next, a_seat, F_mr)`` at the end of the sample."""
     k = int(S[S_K])
+    n_sub = max(n_sub, int(math.ceil(P[P_MIN_RATE] * Ts - 1e-9)))
     u_now = clip_u(u_cmd, P)
     if P[P_DRIVER_TAU] > 0.0:
         # the driver's first-order lag on the held command, exact per sample for a
@@ -302,19 +389,11 @@ def advance_sample(S, P, k1, a0, a1, u_cmd, Ts, n_sub):
     delayed = P[P_DELAY] > 0.0
     if delayed:
         S[S_RING + k % (S.shape[0] - S_RING)] = u_now
-    h = Ts / n_sub
-    y = load_y(S)
-    a_seat = 0.0
-    f_mr = 0.0
-    da = (a1 - a0) / n_sub
-    for j in range(n_sub):
-        u = _delayed_u(S, P, k, j, n_sub, Ts) if delayed else u_now
-        k1 = _with_di(k1, y, u, P)
-        y, k1, a_seat, f_mr = rk4_step(y, k1, a0 + da * (j + 0.5), a0 + da * (j + 1), u, h, P)
+    y, k1n, a_seat, f_mr = _substeps(S, P, y, k1, k, a0, a1, u_now, Ts, n_sub, delayed)
     store_y(S, y)
     S[S_VS] += 0.5 * (a0 + a1) * Ts
     S[S_K] = k + 1
-    return k1, a_seat, f_mr
+    return y, k1n, a_seat, f_mr
 
 
 @njit(**_INLINE)
@@ -335,8 +414,9 @@ def integrate(S, P, a_base, u, Ts, n_sub, rec):
     N = a_base.shape[0]
     k1, a_seat, f_mr = start(S, P, a_base[0], u[0])
     _record(S, a_seat, f_mr, rec, 0)
+    y = load_y(S)
     for k in range(N - 1):
-        k1, a_seat, f_mr = advance_sample(S, P, k1, a_base[k], a_base[k + 1], u[k], Ts, n_sub)
+        y, k1, a_seat, f_mr = advance_sample(S, P, y, k1, a_base[k], a_base[k + 1], u[k], Ts, n_sub)
         _record(S, a_seat, f_mr, rec, k + 1)
 
 
