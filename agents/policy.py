@@ -87,7 +87,6 @@ def build_model(meta: dict[str, Any], path: str | Path):
     import gymnasium as gym
     import torch
     from stable_baselines3 import PPO, SAC, TD3
-    from stable_baselines3.common.save_util import load_from_zip_file
 
     spec = model_spec(meta, path)
     torch.set_num_threads(1)
@@ -104,6 +103,16 @@ def build_model(meta: dict[str, Any], path: str | Path):
                     device="cpu", verbose=0, **kwargs)
     except (TypeError, ValueError, KeyError) as exc:
         raise InputError(f"{path}: {META_NAME} 'model' cannot be built ({exc})") from None
+    load_weights(model, path)
+    model.policy.set_training_mode(False)
+    return model
+
+
+def load_weights(model, path: str | Path, mismatch: str = "does not fit the network in " + META_NAME) -> None:
+    """Copy ``path``'s ``policy.pth`` into ``model.policy``: tensors only (torch
+    ``weights_only``), nothing of the zip is unpickled."""
+    from stable_baselines3.common.save_util import load_from_zip_file
+
     try:
         _, params, _ = load_from_zip_file(str(path), device="cpu", load_data=False)
     except Exception as exc:  # weights_only refuses anything but tensors and plain containers
@@ -115,9 +124,7 @@ def build_model(meta: dict[str, Any], path: str | Path):
         model.policy.load_state_dict(params["policy"], strict=True)
     except (RuntimeError, TypeError, AttributeError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise InputError(f"{path}: policy.pth does not fit the network in {META_NAME} ({first[:160]})") from None
-    model.policy.set_training_mode(False)
-    return model
+        raise InputError(f"{path}: policy.pth {mismatch} ({first[:160]})") from None
 
 
 class PolicyAgent(Agent):

@@ -108,6 +108,27 @@ def make_vec_env(cfg: dict, n_envs: int, seed: int):
                             **dict(cfg.get("env", {})))
 
 
+def check_buffer_memory(algo: str, cfg: dict, n_envs: int) -> None:
+    """Refuse, before allocating, an SB3 buffer past the memory budget: PPO's rollout
+    buffer holds n_steps x n_envs observations and 7 more float32 per step, SAC's and
+    TD3's replay buffer buffer_size transitions (two observations and 4 more)."""
+    from seat_env.memory import check_memory
+
+    obs = 6 * int(cfg.get("frame_stack", 1))
+    hyper = cfg.get("hyper", {})
+    try:
+        if algo == "ppo":
+            n_steps = int(hyper.get("n_steps", 2048))
+            need, what = n_steps * n_envs * (obs + 7) * 4.0, f"{n_envs} envs x n_steps {n_steps}"
+        else:
+            size = int(hyper.get("buffer_size", 1_000_000))
+            need, what = size * (2 * obs + 4) * 4.0, f"buffer_size {size}"
+    except (TypeError, ValueError):
+        return  # SB3 refuses the value itself, in one line (train's config error)
+    check_memory(need, f"train: the {algo.upper()} buffer of {what}",
+                 "give fewer --n-envs or a smaller hyper.n_steps / hyper.buffer_size")
+
+
 def policy_metadata(cfg: dict, vec, timesteps: int, seed: int) -> dict[str, Any]:
     p = vec.venv.params
     return {"algo": cfg["algo"], "rescale_actions": bool(cfg.get("rescale_actions", True)),
@@ -177,12 +198,15 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
           total_timesteps: int | None = None, n_envs: int | None = None, seed: int | None = None,
           logdir: str | None = None, name: str | None = None, progress: bool = True,
           callbacks: Sequence[Any] = (), init_model: str | Path | None = None,
-          resume: str | Path | None = None) -> dict:
+          resume: str | Path | None = None, warm_start: str | Path | None = None) -> dict:
     """Train and write ``run_dir``; returns the ``train.json`` record.
 
     ``callbacks``: further SB3 callbacks (e.g. the sweep's reporting to Ray Tune).
     ``init_model``: an SB3 zip saved by this function (``save_policy``) to continue
     from: its weights, optimiser and timestep count, up to ``total_timesteps``.
+    ``warm_start``: a policy zip (e.g. ``agents/pretrained/best.zip``) whose network
+    weights, read as tensors only, start the new run; its optimiser state and step
+    count are not taken. The network of the config must match it.
     ``resume``: a run folder to continue in place (``seat-env train --resume``): its
     config, its latest model (``interrupted.zip`` or a checkpoint), the same
     TensorBoard run and evaluation schedule; ``algo`` and ``config`` are ignored.
@@ -220,6 +244,7 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
     from stable_baselines3.common.noise import NormalActionNoise
 
     torch.set_num_threads(int(cfg.get("torch_threads", 1)))
+    check_buffer_memory(algo, cfg, n_envs)
     vec = make_vec_env(cfg, n_envs, seed)
     kwargs: dict[str, Any] = dict(cfg.get("hyper", {}))
     if algo == "td3":
@@ -238,6 +263,8 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
     except (TypeError, ValueError) as exc:
         raise InputError(f"training config: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") \
             from None
+    if warm_start is not None:
+        load_policy_weights(model, warm_start)
     start = int(model.num_timesteps)
     if start >= total:
         raise InputError(f"{run_dir}: already trained for {start} steps; give --total-timesteps above that "
@@ -245,8 +272,9 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
     run_dir.mkdir(parents=True, exist_ok=True)
     if resume is None:
         write_json(run_dir / RUN_FILE, {"algo": algo, "name": run_name, "total_timesteps": total,
-                                         "n_envs": n_envs, "seed": seed, "config": cfg})
-    if init_model is None and algo == "ppo" and cfg.get("policy_init_action") is not None:
+                                         "n_envs": n_envs, "seed": seed, "config": cfg,
+                                         **({"warm_start": str(warm_start)} if warm_start else {})})
+    if init_model is None and warm_start is None and algo == "ppo" and cfg.get("policy_init_action") is not None:
         # start from a chosen voltage (in [-1, 1] units), e.g. -1 = u_min: the passive seat
         with torch.no_grad():
             model.policy.action_net.bias.fill_(float(cfg["policy_init_action"]))
@@ -403,6 +431,15 @@ def latest_model(run_dir: Path) -> Path:
     return max(found)[1]
 
 
+def load_policy_weights(model, path: str | Path) -> None:
+    """Start ``model`` from the network of the seat-env policy zip ``path`` (tensors only)."""
+    from seat_env._agents import agents_module
+
+    policy = agents_module("policy")
+    policy.read_metadata(path)
+    policy.load_weights(model, path, mismatch="does not fit the training config's network")
+
+
 def save_policy(model, path: Path, cfg: dict, vec, timesteps: int, seed: int, extra: dict | None = None) -> None:
     from seat_env._agents import agents_module
 
@@ -446,6 +483,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="override a config entry, e.g. --set hyper.learning_rate=1e-4 (repeatable)")
     p.add_argument("--plant", help="plant preset or YAML to train on, e.g. a diagnose --export-plant file "
                                    "(the same as --set env.plant=...)")
+    p.add_argument("--warm-start", metavar="POLICY.zip", help="start from this policy's network weights "
+                                                              "(tensors only), e.g. to fine-tune on a randomised plant")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -457,7 +496,7 @@ def run_from_args(a: argparse.Namespace) -> int:
     if a.resume:
         given = [o for o, v in (("--algo", a.algo), ("--config", a.config), ("--set", a.overrides),
                                 ("--n-envs", a.n_envs), ("--seed", a.seed), ("--logdir", a.logdir),
-                                ("--name", a.name)) if v]
+                                ("--name", a.name), ("--warm-start", a.warm_start)) if v]
         if given:
             raise InputError(f"--resume continues the run as it was started: {', '.join(given)} cannot change it "
                              "(only --total-timesteps can)")
@@ -466,7 +505,7 @@ def run_from_args(a: argparse.Namespace) -> int:
         raise InputError("--algo is required (or --resume RUN_DIR)")
     else:
         rec = train(a.algo, a.config, a.overrides, a.total_timesteps, a.n_envs, a.seed, a.logdir, a.name,
-                    progress=not a.no_progress)
+                    progress=not a.no_progress, warm_start=a.warm_start)
     if rec.get("interrupted"):
         print(f"seat-env: interrupted ({rec['interrupted']}) at step {rec['timesteps']} of {rec['total_timesteps']}; "
               f"saved {rec['model']}; continue with: seat-env train --resume {rec['run_dir']}", file=sys.stderr)

@@ -138,15 +138,36 @@ def parse_column_spec(spec: str, role: str, header: list[str]) -> tuple[str, str
     return col, unit, units[unit]
 
 
+#: Peak bytes of ``fit-damper`` per byte of (decompressed) CSV text: the parsed
+#: columns, the simulated states and the fits' Jacobians (measured 25 with --quick
+#: on a 20,000-sample record; the full fit keeps more candidates).
+FIT_BYTES_PER_CSV_BYTE = 40
+
+
 def _read_text(path: Path) -> str:
+    """The file's text; refused, before it is read whole, if parsing and fitting it
+    would pass the memory budget (a compressed file is counted decompressed)."""
+    from .memory import budget_bytes, check_memory, format_size
+
     if not path.exists():
         _fail(f"{path}: no such file")
     if path.is_dir():
         _fail(f"{path}: is a folder, not a CSV file")
+    hint = "fit a shorter record (cut the CSV) or raise SEAT_ENV_MEMORY_BUDGET"
     try:
-        raw = path.read_bytes()
-        if raw[:2] == b"\x1f\x8b":
-            raw = gzip.decompress(raw)
+        with open(path, "rb") as fh:
+            gz = fh.read(2) == b"\x1f\x8b"
+        if not gz:
+            check_memory(path.stat().st_size * FIT_BYTES_PER_CSV_BYTE,
+                         f"fit-damper: {path} ({format_size(path.stat().st_size)})", hint)
+            raw = path.read_bytes()
+        else:
+            limit = int(budget_bytes()[0] / FIT_BYTES_PER_CSV_BYTE)
+            with gzip.open(path, "rb") as fh:
+                raw = fh.read(limit + 1)
+            if len(raw) > limit:
+                check_memory((limit + 1) * FIT_BYTES_PER_CSV_BYTE,
+                             f"fit-damper: {path} (more than {format_size(limit)} decompressed)", hint)
         return raw.decode("utf-8-sig")
     except (OSError, EOFError, gzip.BadGzipFile) as exc:
         _fail(f"{path}: cannot be read ({exc})")

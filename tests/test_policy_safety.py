@@ -89,10 +89,16 @@ def _commands(policy, tmp_path):
         "benchmark robustness": ["benchmark", "robustness", "--policy", policy, "--seeds", "31001", "--duration", "3",
                                  "--effects", "control_delay:delay_s=0.04", "--json", str(tmp_path / "r.json")],
         "export-policy": ["export-policy", policy, "--out", str(tmp_path / "export")],
+        "train --warm-start": ["train", "--algo", "ppo", "--warm-start", policy, "--total-timesteps", "64",
+                               "--n-envs", "1", "--no-progress", "--set", "hyper.n_steps=64",
+                               "--set", "hyper.batch_size=64", "--set", "hyper.n_epochs=1",
+                               "--set", "eval.duration_s=3", "--set", "eval.loads=[55.0]", "--set", "eval.rms=[1.36]",
+                               "--logdir", str(tmp_path / "run")],
     }
 
 
-@pytest.mark.parametrize("command", ["evaluate", "benchmark controllers", "benchmark robustness", "export-policy"])
+@pytest.mark.parametrize("command", ["evaluate", "benchmark controllers", "benchmark robustness", "export-policy",
+                                     "train --warm-start"])
 def test_no_command_runs_code_from_a_policy_file(crafted, tmp_path, capsys, command):
     marker, z = crafted
     argv = _commands(str(z["data"]), tmp_path)[command]

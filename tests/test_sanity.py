@@ -205,3 +205,45 @@ def test_memory_budget_refuses_in_one_line_naming_the_option(runs_dir, monkeypat
     assert main(["benchmark", "paper", "--duration", "1e6"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--seeds" in err[0] and "budget" in err[0]
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["benchmark", "controllers", "--duration", "1e6"], "--duration"),
+    (["benchmark", "robustness", "--policy", "agents/pretrained/best.zip", "--duration", "1e6"], "--duration"),
+    (["train", "--algo", "ppo", "--n-envs", "100000000", "--no-progress"], "--n-envs"),
+])
+def test_commands_estimate_their_memory_before_allocating(argv, words, tmp_path, capsys):
+    """Each refuses in one line, at once, naming the option that would help."""
+    from seat_env.cli import main
+
+    t0 = time.perf_counter()
+    tracemalloc.start()
+    assert main(argv + (["--logdir", str(tmp_path / "run")] if argv[0] == "train" else [])) == 2
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0] and "budget" in err[0], err
+    assert peak < 200 << 20 and time.perf_counter() - t0 < 60.0
+    assert not (tmp_path / "run").exists()
+
+
+def test_fit_damper_and_diagnose_refuse_past_the_budget(runs_dir, tmp_path, monkeypatch, capsys):
+    import gzip
+
+    from seat_env.cli import main
+
+    rows = "t,x,v,u,F\n" + "0.001,0.001,0.01,1.0,10.0\n" * 20000
+    (tmp_path / "d.csv").write_text(rows)
+    (tmp_path / "d.csv.gz").write_bytes(gzip.compress(rows.encode()))
+    monkeypatch.setenv("SEAT_ENV_MEMORY_BUDGET", "2M")
+    for name in ("d.csv", "d.csv.gz"):
+        code = main(["fit-damper", str(tmp_path / name), "--x", "x", "--v", "v", "--u", "u", "--force", "F",
+                     "--json", str(tmp_path / "fit.json")])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and "budget" in err[0] and name in err[0], err
+    assert not (tmp_path / "fit.json").exists()
+    monkeypatch.setenv("SEAT_ENV_MEMORY_BUDGET", "5M")
+    code = main(["diagnose", str(runs_dir), "--json", str(tmp_path / "d.json")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and "budget" in err[-1] and "--workers" in err[-1], err
+    assert not (tmp_path / "d.json").exists()

@@ -20,6 +20,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..excitation import white_noise_batch
+from ..memory import BATCH_BYTES_PER_SAMPLE, check_memory
 from ..params import load_params
 from ..simulate import Controller, Setup, rollout_criteria
 
@@ -105,6 +106,10 @@ def run_controller_benchmark(policy: str | None = None, plant: str = "paper", se
     seeds = list(seeds or FRONT_SEEDS)
     duration_s = float(duration_s or FRONT_DURATION_S)
     params = load_params(plant)
+    rows = len(classical_sweep(params)) * len(seeds) + len(rms_values) * len(seeds)
+    check_memory(rows * (duration_s * 1000.0 + 1) * BATCH_BYTES_PER_SAMPLE,
+                 f"benchmark: {len(seeds)} seeds x {duration_s:g} s ({rows} runs batched per point)",
+                 "shorten --duration or give fewer --seeds")
     sim = params if truth is None else truth
     if agent is None and policy:
         agent = agents_module("base").load_agent(policy, params)

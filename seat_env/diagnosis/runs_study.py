@@ -17,6 +17,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import InputError, RunFormatError
+from ..memory import DIAGNOSE_BYTES_PER_SAMPLE, check_memory
 from ..runs import check_disjoint
 from ..params import PlantParams
 from . import fit as fitmod
@@ -140,6 +141,11 @@ def diagnose(runs_dir, nominal: PlantParams, holdout, singles, progress: bool, w
     hold_runs = read_runs(holdout, "--holdout") if holdout is not None else None
     if hold_runs is not None:
         check_disjoint(runs, hold_runs, "--holdout")
+    n_samples = sum(run.t.size for run in runs + (hold_runs or []))
+    processes = 1 + (fitmod.default_workers() if workers is None else max(1, int(workers)))
+    check_memory(n_samples * DIAGNOSE_BYTES_PER_SAMPLE * processes,
+                 f"diagnose: {len(runs) + len(hold_runs or [])} runs, {n_samples} samples, {processes} processes",
+                 "diagnose fewer or shorter runs, or give --workers 1")
     rds = [gap.prepare(run) for run in runs]
     hrds = [gap.prepare(run) for run in hold_runs] if hold_runs is not None else None
     study = RunsStudy(nominal, rds, hrds, self_holdout)
