@@ -10,6 +10,7 @@ zero at t = 0). It is finally scaled to the exact RMS acceleration asked for.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy import fft as sp_fft
@@ -70,39 +71,59 @@ def _check(rms_ms2, duration_s: float, fs: float, band_hz) -> tuple[int, float, 
     return n, lo, hi
 
 
+@lru_cache(maxsize=8)
+def _head_basis(n_fft: int, i0: int, i1: int, m: int) -> np.ndarray:
+    """``(2 / n_fft) exp(2 pi i k j / n_fft)`` for bins ``i0 <= k < i1`` and samples
+    ``j < m``: the first ``m`` samples of an inverse real FFT whose spectrum is
+    zero outside those bins, as one matrix product (the fade-in needs only those)."""
+    k = np.arange(i0, i1)
+    j = np.arange(m)
+    E = (2.0 / n_fft) * np.exp(2j * np.pi * np.outer(k, j) / n_fft)
+    E.flags.writeable = False
+    return E
+
+
 def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPER_BAND_HZ,
                       ramp_s: float = 1.0, with_motion: bool = False):
     """Rows of :func:`white_noise` (one per seed, RMS per row) in one batched FFT.
 
     Returns ``a`` (B x n), or ``(a, v, q)`` with ``with_motion``; row ``b`` equals
-    ``white_noise(rms_ms2[b], duration_s, fs, seeds[b], ...)`` bit for bit."""
+    ``white_noise(rms_ms2[b], duration_s, fs, seeds[b], ...)`` bit for bit. The
+    fade-in needs the displacement and velocity over its first ``ramp_s`` only:
+    they come from a matrix product on the in-band bins, not from two more FFTs."""
     n, lo, hi = _check(rms_ms2, duration_s, fs, band_hz)
     seeds = list(seeds)
     rms = np.broadcast_to(np.asarray(rms_ms2, dtype=float), (len(seeds),))
     n_fft = sp_fft.next_fast_len(n, real=True)  # synthesised on a fast FFT length, then cut to n
     f = np.fft.rfftfreq(n_fft, 1.0 / fs)
-    in_band = (f >= lo) & (f <= hi)
-    w = 2 * np.pi * f[in_band]
-    phases = np.stack([np.random.default_rng(s).random(int(in_band.sum())) for s in seeds])
+    i0, i1 = int(np.searchsorted(f, lo, "left")), int(np.searchsorted(f, hi, "right"))  # f[i0:i1] in band
+    w = 2 * np.pi * f[i0:i1]
+    phases = np.stack([np.random.default_rng(s).random(i1 - i0) for s in seeds])
+    band_a = np.exp(2j * np.pi * phases)
     spec_a = np.zeros((len(seeds), f.size), dtype=complex)
-    spec_a[:, in_band] = np.exp(2j * np.pi * phases)
+    spec_a[:, i0:i1] = band_a
     a = sp_fft.irfft(spec_a, n_fft, axis=-1, workers=-1)[:, :n]
-    need_motion = with_motion or ramp_s > 0
-    if need_motion:
-        spec_q = np.zeros_like(spec_a)
-        spec_v = np.zeros_like(spec_a)
-        spec_q[:, in_band] = -spec_a[:, in_band] / w ** 2
-        spec_v[:, in_band] = spec_a[:, in_band] / (1j * w)
-        q = sp_fft.irfft(spec_q, n_fft, axis=-1, workers=-1)[:, :n]
-        v = sp_fft.irfft(spec_v, n_fft, axis=-1, workers=-1)[:, :n]
+    del spec_a
+    band_q, band_v = -band_a / w ** 2, band_a / (1j * w)
+    if with_motion:
+        spec = np.zeros((len(seeds), f.size), dtype=complex)
+        spec[:, i0:i1] = band_q
+        q = sp_fft.irfft(spec, n_fft, axis=-1, workers=-1)[:, :n]
+        spec[:, i0:i1] = band_v
+        v = sp_fft.irfft(spec, n_fft, axis=-1, workers=-1)[:, :n]
+        del spec
     if ramp_s > 0:
         m = min(n, int(np.ceil(ramp_s * fs)))
+        E = _head_basis(n_fft, i0, i1, m)
+        # row by row: the same product for every row, whatever the batch (bit for bit)
+        q0 = np.stack([(row @ E).real for row in band_q])
+        v0 = np.stack([(row @ E).real for row in band_v])
         t = np.arange(m) / fs
         win, dwin, ddwin = _smoothstep(t, ramp_s)
-        q0, v0, a0 = q[:, :m].copy(), v[:, :m].copy(), a[:, :m].copy()
-        q[:, :m] = win * q0
-        v[:, :m] = dwin * q0 + win * v0
-        a[:, :m] = ddwin * q0 + 2 * dwin * v0 + win * a0
+        a[:, :m] = ddwin * q0 + 2 * dwin * v0 + win * a[:, :m]
+        if with_motion:
+            q[:, :m] = win * q0
+            v[:, :m] = dwin * q0 + win * v0
     scale = (rms / np.sqrt(np.mean(a ** 2, axis=-1)))[:, None]
     a = a * scale
     if not with_motion:
