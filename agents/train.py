@@ -260,7 +260,7 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
         else:
             model = model_cls(cfg.get("policy", "MlpPolicy"), vec, seed=seed, device="cpu", verbose=0,
                               tensorboard_log=str(run_dir), policy_kwargs=policy_kwargs, **kwargs)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, AssertionError) as exc:  # SB3 checks some values with assert
         raise InputError(f"training config: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") \
             from None
     if warm_start is not None:

@@ -6,6 +6,8 @@ checkout's ``configs/`` when running from source.
 
 from __future__ import annotations
 
+import re
+
 from pathlib import Path
 from typing import Any
 
@@ -83,6 +85,9 @@ def load_config(kind: str, name: str) -> Any:
     return read_yaml(config_path(kind, name))
 
 
+_EXPONENT_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+")
+
+
 def parse_overrides(items: list[str] | None) -> dict[str, Any]:
     """``key=value`` command-line overrides; values parsed as YAML scalars (``a.b=1`` nests)."""
     import yaml
@@ -96,6 +101,8 @@ def parse_overrides(items: list[str] | None) -> dict[str, Any]:
             value = yaml.safe_load(raw)
         except yaml.YAMLError:
             raise InputError(f"override {item!r}: value is not a YAML scalar") from None
+        if isinstance(value, str) and _EXPONENT_NUMBER.fullmatch(value.strip()):
+            value = float(value)  # YAML 1.1 reads 1e-4 (no dot) as a string
         node = out
         parts = key.strip().split(".")
         for part in parts[:-1]:

@@ -85,3 +85,16 @@ def test_evaluate_cli_takes_a_policy_zip(tmp_path):
     bad.write_text("not a zip")
     res = run_cli("evaluate", "--agent", str(bad), "--load", "55", "--rms", "1", "--duration", "12", "--seed", "1")
     assert res.returncode == 2 and "not a zip" in res.stderr
+
+
+def test_a_bad_hyperparameter_is_one_line_and_exponents_are_numbers(tmp_path, capsys):
+    from seat_env.cli import main
+    from seat_env.config import parse_overrides
+
+    assert parse_overrides(["hyper.learning_rate=1e-4"]) == {"hyper": {"learning_rate": 1e-4}}
+    assert parse_overrides(["env.plant=paper"]) == {"env": {"plant": "paper"}}
+    code = main(["train", "--algo", "ppo", "--set", "hyper.learning_rate=fast", "--n-envs", "1", "--no-progress",
+                 "--logdir", str(tmp_path / "run")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "learning rate" in err[0], err
+    assert not (tmp_path / "run").exists()
