@@ -17,7 +17,7 @@ from gymnasium import spaces
 
 from . import metrics
 from .errors import InputError
-from .excitation import PAPER_BAND_HZ, Excitation, white_noise
+from .excitation import PAPER_BAND_HZ, Excitation, white_noise_batch
 from .filters import highpass_pole
 from .memory import check_memory
 from .params import PlantParams, check_effect_ranges, load_params
@@ -298,9 +298,8 @@ class SeatSuspensionEnv(gym.Env):
         super().reset(seed=seed)
         ep = self.draw_episode(self.np_random, options)
         self.load_kg, self.rms_ms2, exc_seed = ep.load_kg, ep.rms_ms2, ep.excitation_seed
-        self._a_base = ep.a_base if ep.a_base is not None else white_noise(
-            self.rms_ms2, self.n_samples / self.sample_hz, self.sample_hz, seed=exc_seed,
-            band_hz=self.band_hz).a_base
+        self._a_base = ep.a_base if ep.a_base is not None else white_noise_batch(
+            [self.rms_ms2], self.n_samples / self.sample_hz, self.sample_hz, [exc_seed], band_hz=self.band_hz)[0]
         self.episode_params = self.plant_for(ep)
         try:
             self._views["P"][:] = K.pack(self.episode_params, self.load_kg)
