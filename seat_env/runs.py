@@ -152,8 +152,11 @@ def check_disjoint(fit_runs: Sequence[MeasuredRun], holdout_runs: Sequence[Measu
 
 def read_run(path: str | os.PathLike) -> MeasuredRun:
     """Read and validate one run given its CSV, its JSON or their common stem."""
-    csv_path, json_path = _pair(path)
-    with _folder_lock(csv_path.parent, shared=True):  # both halves from one writer
+    stem = run_stem(path)
+    if not stem.parent.is_dir():
+        _pair(path)  # says which half is missing
+    with _folder_lock(stem.parent, shared=True):  # both halves from one writer
+        csv_path, json_path = _pair(path)
         meta = _read_sidecar(json_path)
         names, data = _read_csv(csv_path)
     cols = {n: data[:, j] for j, n in enumerate(names)}
@@ -436,13 +439,28 @@ def _write_csv(fh, names: list[str], data: np.ndarray) -> None:
         np.savetxt(fh, data[k:k + 20_000], fmt=fmt)
 
 
+def _sync_folder(folder: Path) -> None:
+    """Make the folder's entries (renames, removals) durable in the order made."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
 def write_run(run: MeasuredRun, out_dir: str | os.PathLike, name: str | None = None,
               overwrite: bool = False) -> Path:
     """Validate ``run`` and write ``NAME.csv`` + ``NAME.json`` into ``out_dir``.
 
     Both files appear together or not at all: each is written to a temporary file
     first, and the two are renamed into place while this writer holds the folder's
-    lock. An existing run of that name is refused unless ``overwrite``. Returns the
+    lock, the sidecar last (after a crash between the renames the run reads as
+    incomplete, never as a mismatched pair). An existing run of that name is refused unless ``overwrite``. Returns the
     stem path."""
     stem_name = run.name if name is None else name
     out = Path(out_dir)
@@ -472,8 +490,15 @@ def write_run(run: MeasuredRun, out_dir: str | os.PathLike, name: str | None = N
                 os.fsync(fh.fileno())
         with _folder_lock(out):
             check_run_name(out, stem_name, overwrite)
-            for tmp, final in zip(tmps, finals):
-                os.replace(tmp, final)
+            # the old sidecar goes first and the new one comes last: a crash in between
+            # leaves a CSV without its sidecar (refused when read), never a new CSV
+            # beside an old sidecar (a wrong pair read silently)
+            if finals[1].exists():
+                os.unlink(finals[1])
+                _sync_folder(out)
+            os.replace(tmps[0], finals[0])
+            _sync_folder(out)
+            os.replace(tmps[1], finals[1])
     finally:
         for tmp in tmps:
             if os.path.exists(tmp):

@@ -95,6 +95,27 @@ def test_existing_run_is_refused_unless_overwrite(tmp_path):
     assert read_run(tmp_path / "r").meta["notes"] == "w2"
 
 
+def test_a_crash_between_the_renames_never_leaves_a_mismatched_pair(tmp_path, monkeypatch):
+    """Overwriting: the process dies after the CSV's rename, before the sidecar's."""
+    import seat_env.runs as runs_mod
+
+    write_run(small_run(tag=1), tmp_path)
+    real = os.replace
+
+    def dies_at_the_sidecar(src, dst):
+        if str(dst).endswith(".json"):
+            raise KeyboardInterrupt  # stands for SIGKILL or a power cut
+        real(src, dst)
+
+    monkeypatch.setattr(runs_mod.os, "replace", dies_at_the_sidecar)
+    with pytest.raises(KeyboardInterrupt):
+        write_run(small_run(tag=2), tmp_path, overwrite=True)
+    monkeypatch.undo()
+    with pytest.raises(RunFormatError, match="r.json"):
+        read_run(tmp_path / "r")
+    assert sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith(".")) == ["r.csv"]
+
+
 def test_cli_refuses_to_overwrite_a_run(tmp_path, capsys):
     from seat_env.cli import main
 
