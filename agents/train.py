@@ -255,15 +255,14 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
         policy_kwargs.pop("log_std_init", None)
     model_cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
     try:
-        if init_model is not None:
-            model = model_cls.load(str(init_model), env=vec, device="cpu", tensorboard_log=str(run_dir))
-        else:
-            model = model_cls(cfg.get("policy", "MlpPolicy"), vec, seed=seed, device="cpu", verbose=0,
-                              tensorboard_log=str(run_dir), policy_kwargs=policy_kwargs, **kwargs)
+        model = model_cls(cfg.get("policy", "MlpPolicy"), vec, seed=seed, device="cpu", verbose=0,
+                          tensorboard_log=str(run_dir), policy_kwargs=policy_kwargs, **kwargs)
     except (TypeError, ValueError, AssertionError) as exc:  # SB3 checks some values with assert
         raise InputError(f"training config: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") \
             from None
-    if warm_start is not None:
+    if init_model is not None:
+        resume_state(model, init_model)
+    elif warm_start is not None:
         load_policy_weights(model, warm_start)
     start = int(model.num_timesteps)
     if start >= total:
@@ -429,6 +428,25 @@ def latest_model(run_dir: Path) -> Path:
     if not found:
         raise InputError(f"{run_dir}: nothing to resume from (no interrupted.zip and no checkpoints/step-*.zip)")
     return max(found)[1]
+
+
+def resume_state(model, path: str | Path) -> None:
+    """Continue ``model`` (built from the run's own config) from the checkpoint
+    ``path``: its network and optimiser state through SB3's ``set_parameters``
+    (tensors only, torch ``weights_only``) and its step count from
+    ``seat_env.json``. Nothing of the zip is unpickled."""
+    from seat_env._agents import agents_module
+
+    meta = agents_module("policy").read_metadata(path)
+    steps = meta.get("timesteps")
+    if not isinstance(steps, int) or steps < 0:
+        raise InputError(f"{path}: seat_env.json has no step count; cannot resume from it")
+    try:
+        model.set_parameters(str(path), exact_match=True, device="cpu")
+    except Exception as exc:  # weights_only refuses anything but tensors; a wrong network does not fit
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"{path}: cannot resume from it ({msg[:160]})") from None
+    model.num_timesteps = steps
 
 
 def load_policy_weights(model, path: str | Path) -> None:

@@ -128,3 +128,25 @@ def test_metadata_without_the_network_is_refused(tmp_path):
     ok = tmp_path / "copy.zip"
     shutil.copy(BEST, ok)
     assert PolicyAgent.load(ok).meta["model"]["policy"] == "MlpPolicy"
+
+
+def test_resuming_a_run_never_runs_code_from_its_checkpoint(crafted, tmp_path, capsys):
+    """``train --resume`` builds the model from the run's config and reads the
+    checkpoint's tensors only (SB3's set_parameters, weights_only)."""
+    from agents.train import RUN_FILE, load_train_config
+
+    marker, z = crafted
+    cfg = load_train_config("ppo", None, ["hyper.n_steps=64", "hyper.batch_size=64", "hyper.n_epochs=1",
+                                          "eval.duration_s=3", "eval.loads=[55.0]", "eval.rms=[1.36]"])
+    steps = json.loads(zipfile.ZipFile(BEST).read("seat_env.json"))["timesteps"]
+    for kind, code in (("data", 0), ("pth", 2)):
+        run = tmp_path / f"run-{kind}"
+        (run / "checkpoints").mkdir(parents=True)
+        (run / RUN_FILE).write_text(json.dumps({"algo": "ppo", "name": kind, "total_timesteps": steps + 64,
+                                                "n_envs": 1, "seed": 0, "config": cfg}))
+        shutil.copy(z[kind], run / "checkpoints" / f"step-{steps}.zip")
+        capsys.readouterr()
+        assert main(["train", "--resume", str(run), "--no-progress"]) == code, capsys.readouterr().err
+        assert not marker.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot resume" in err[0], err
