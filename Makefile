@@ -23,6 +23,7 @@ test-slow: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/seat-env bench speed
+	$(BIN)/seat-env bench accuracy
 	$(BIN)/seat-env benchmark paper
 
 clean-venv:

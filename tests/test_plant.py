@@ -1,5 +1,7 @@
 """The kernel against closed forms and the spec."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -171,3 +173,21 @@ def test_stops_hold_the_stroke(paper):
     (c,) = rollout_criteria(paper, [90.0], [white_noise(2.5, 60.0, FS, seed=1).a_base],
                             [Controller("constant", u=0.0)], Setup(fs=FS))
     assert c.s_tx_mm < 2 * paper.x_stop * 1e3 + 15.0
+
+
+def test_bench_accuracy_covers_every_effect_parameter_at_both_ends(tmp_path, capsys):
+    from seat_env.cli import main
+    from seat_env.plant.effects import EFFECTS
+
+    out = tmp_path / "acc.json"
+    assert main(["bench", "accuracy", "--duration", "4", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    labels = [r["plant"] for r in res["rows"]]
+    for name, eff in EFFECTS.items():
+        for p in eff.params:
+            assert f"{name} {p.key}={p.low:g}" in labels and f"{name} {p.key}={p.high:g}" in labels
+    rates = {r["plant"]: r["default_internal_hz"] for r in res["rows"]}
+    assert rates["nominal"] == 1000.0 and rates["free_play free_play_m=0.006"] == 2000.0
+    assert rates["free_play free_play_hold=1"] == 4000.0
+    assert set(res["worst"]) == {"1 kHz, no plant rule", "default", "default, dt halved"}
+    assert "worst" in capsys.readouterr().out

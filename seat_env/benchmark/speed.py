@@ -131,6 +131,7 @@ def vector_rates(window_s: float, sizes=(1, 16, 256, 1024), sync_sizes=(16, 64))
     import seat_env  # noqa: F401
     from ..params import load_params
     from ..plant import kernel as K
+    from ..simulate import W_K
     from ..vector import SeatSuspensionVectorEnv
 
     out: dict = {"native": {}, "sync": {}}
@@ -159,14 +160,29 @@ def vector_rates(window_s: float, sizes=(1, 16, 256, 1024), sync_sizes=(16, 64))
             return m * n
 
         bare()
-        env_r, bare_r = [], []
+        kernel = venv._step_kernel
+        Wk, Ak, Ok, Uk, Rk = venv._W.copy(), venv._a_base, venv._out.copy(), venv._u.copy(), venv._res.copy()
+        on = np.ones(n, dtype=bool)
+        steps = venv._steps_per_episode
+
+        def env_kernel(m=max(1, 2000 // n), n=n) -> int:
+            for _ in range(m):
+                if Wk[0, W_K] >= (steps - 1) * venv.template.samples_per_step:
+                    Wk[:, W_K] = 0.0
+                kernel(Wk, Ak, Ok, Uk, on, Rk)
+            return m * n
+
+        env_kernel()
+        env_r, bare_r, kern_r = [], [], []
         for _ in range(3):
             env_r.append(_rate(run, window_s))
             bare_r.append(_rate(bare, window_s))
-        e, b = statistics.median(env_r), statistics.median(bare_r)
+            kern_r.append(_rate(env_kernel, window_s))
+        e, b, kk = statistics.median(env_r), statistics.median(bare_r), statistics.median(kern_r)
         out["native"][n] = {"env_steps_per_s": e, "rk4_per_env_step": rk4_per_step,
                             "plant_steps_per_s": e * rk4_per_step, "bare_batched_plant_steps_per_s": b,
-                            "fraction_of_bare": e * rk4_per_step / b}
+                            "fraction_of_bare": e * rk4_per_step / b,
+                            "env_kernel_steps_per_s": kk, "fraction_of_env_kernel": e / kk}
     for n in sync_sizes:
         sync = gym.make_vec("SeatSuspension-v0", num_envs=n, vectorization_mode="sync")
         sync.reset(seed=0)
@@ -199,7 +215,8 @@ def format_speed(r: dict) -> str:
         lines.append(f"env.step ({'unwrapped' if label == 'raw' else 'gymnasium.make wrappers'}): "
                      f"SeatSuspension-v0 {e['seat_steps_per_s']:,.0f}/s, Pendulum-v1 "
                      f"{e['pendulum_steps_per_s']:,.0f}/s, ratio {e['ratio']:.2f}x "
-                     f"(rounds {e['ratio_min']:.2f}-{e['ratio_max']:.2f}; goal >= 4x)")
+                     f"(rounds {e['ratio_min']:.2f}-{e['ratio_max']:.2f}; goal >= "
+                     f"{'3x, aim 4x' if label == 'raw' else '2.5x'})")
     k = r["kernel_plant_steps_per_s"]
     lines.append(f"bare kernel: {k:,.0f} RK4 plant steps/s ({1e9 / k:.0f} ns per step)")
     rp = r["replay_60s_1khz"]
@@ -213,7 +230,9 @@ def format_speed(r: dict) -> str:
     for n, e in v["native"].items():
         lines.append(f"vector env N={n:>4}: {e['env_steps_per_s']:>12,.0f} env-steps/s = "
                      f"{e['plant_steps_per_s']:>13,.0f} RK4 plant steps/s, {100 * e['fraction_of_bare']:.0f} % of the "
-                     f"bare batched kernel ({e['bare_batched_plant_steps_per_s']:,.0f}/s; goal at N=256 >= 70 %)")
+                     f"bare batched RK4 ({e['bare_batched_plant_steps_per_s']:,.0f}/s; goal at N=256 >= 70 %), "
+                     f"{100 * e['fraction_of_env_kernel']:.0f} % of its own batched step kernel without Python "
+                     f"({e['env_kernel_steps_per_s']:,.0f} env-steps/s)")
     best = max(v["native"].values(), key=lambda e: e["env_steps_per_s"])["env_steps_per_s"]
     for n, e in v["sync"].items():
         lines.append(f"SyncVectorEnv N={n:>3}: {e['env_steps_per_s']:>10,.0f} env-steps/s "
