@@ -4,6 +4,9 @@ Version history of ``SeatSuspension``:
 
 - ``v0``: damper voltage action in volts, six sensor observations, reward
   ``-(mean Wd-weighted a_seat^2) - stop penalty``; 100 Hz control, 30 s episodes.
+  seat-env 0.2: one RK4 step per 1 kHz sample (was two), contact crossings split,
+  free play and compliant mounts at >= 2 kHz; TFE and s_tx move by < 1e-4 relative
+  (``seat-env bench accuracy``), the interface is unchanged.
 """
 
 ENV_ID = "SeatSuspension-v0"

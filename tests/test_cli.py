@@ -102,7 +102,11 @@ def test_bench_speed_quick(tmp_path):
     data = json.loads(out.read_text())
     assert data["env_step"]["raw"]["ratio"] > 0 and data["kernel_plant_steps_per_s"] > 0
     assert data["first_step"]["torch_imported_by_seat_env"] is False
-    assert "Pendulum-v1" in res.stdout
+    assert "Pendulum-v1" in res.stdout and "goals:" in res.stdout
+    assert set(data["goals"]) >= {"env_step_raw_vs_pendulum", "env_step_make_vs_pendulum", "replay_60s_1khz_ms"}
+    assert all(isinstance(g["met"], bool) and g["value"] > 0 for g in data["goals"].values())
+    for n, v in data["vector"]["native"].items():
+        assert 0 < v["fraction_of_env_kernel"] and v["env_kernel_steps_per_s"] > 0
 
 
 def test_calibrate_runs_and_writes_a_preset(tmp_path):

@@ -205,7 +205,20 @@ def run_speed(quick: bool = False) -> dict:
               "replay_60s_1khz": replay_time(5 if quick else 20), "first_step": first_step_time(),
               "vector": vector_rates(window, sizes=(1, 16) if quick else (1, 16, 256, 1024),
                                      sync_sizes=(16,) if quick else (16, 64))}
+    result["goals"] = goals(result)
     return result
+
+
+def goals(r: dict) -> dict:
+    """Each goal: the figure, its bound and whether this run met it."""
+    out = {"env_step_raw_vs_pendulum": (r["env_step"]["raw"]["ratio"], ">=", 3.0),
+           "env_step_make_vs_pendulum": (r["env_step"]["make"]["ratio"], ">=", 2.5),
+           "replay_60s_1khz_ms": (r["replay_60s_1khz"]["median_ms"], "<", 10.0),
+           "import_first_step_s": (r["first_step"]["import_first_step_s"], "<", 3.0)}
+    if 256 in r["vector"]["native"]:
+        out["vector_n256_fraction_of_bare"] = (r["vector"]["native"][256]["fraction_of_bare"], ">=", 0.70)
+    return {k: {"value": v, "goal": f"{op} {b:g}", "met": bool(v >= b if op == ">=" else v < b)}
+            for k, (v, op, b) in out.items()}
 
 
 def format_speed(r: dict) -> str:
@@ -237,4 +250,7 @@ def format_speed(r: dict) -> str:
     for n, e in v["sync"].items():
         lines.append(f"SyncVectorEnv N={n:>3}: {e['env_steps_per_s']:>10,.0f} env-steps/s "
                      f"(native best is {best / e['env_steps_per_s']:.1f}x)")
+    g = r.get("goals", {})
+    lines.append("goals: " + ", ".join(f"{k} {v['value']:.3g} ({v['goal']}: {'met' if v['met'] else 'MISSED'})"
+                                      for k, v in g.items()))
     return "\n".join(lines)
