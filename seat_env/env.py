@@ -316,9 +316,11 @@ class SeatSuspensionEnv(gym.Env):
         return self._out.copy(), info
 
     def step(self, action):
-        if type(action) is np.ndarray and action.size == 1 and action.dtype.kind == "f":
-            u = action.item()
-        else:
+        try:
+            u = action.item()  # a float array of one element: a Python float
+        except (AttributeError, ValueError):
+            u = None
+        if type(u) is not float:
             u = self._action_volts(action)
         if u != u:
             raise InputError("SeatSuspension-v0.step: action is NaN (a voltage in V was expected)")
