@@ -23,7 +23,7 @@ from .excitation import Excitation
 from .filters import highpass_pole, highpass_step, sos_step
 from .params import PlantParams
 from .plant import kernel as K
-from .plant.kernel import P_X_STOP, S_V, S_VS, S_X, advance_sample, clip_u, load_y, start
+from .plant.kernel import P_X_STOP, S_V, S_VS, S_X, advance_sample, clip_u, load_y, start, store_y
 from .runs import MeasuredRun
 from .sensors import F_HP_DEFAULT, NO, O_A_BASE, O_A_SEAT, O_U_PREV, O_V_ABS, O_V_REL, O_X_REL
 
@@ -106,8 +106,9 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
         x_max = max(x_max, x)
         x_min = min(x_min, x)
         if recording:
-            K._record(S, a_seat, f_mr, rec, k + 1)
+            K._record(S, y, a_seat, f_mr, rec, k + 1)
             rec[k, R_U] = u_cmd
+    store_y(S, y)
     u_applied = clip_u(u_cmd, P)
     E[E_A_SEAT] = a_seat
     E[E_U_PREV] = u_applied
@@ -207,7 +208,7 @@ def env_reset(W, a_base, out, rec):
     _export_obs(obs, hi, out)
     if rec.shape[0] > 0:
         k1, a_seat, f_mr = start(S, P, a_base[0], 0.0)
-        K._record(S, a_seat, f_mr, rec, 0)
+        K._record(S, load_y(S), a_seat, f_mr, rec, 0)
         rec[0, R_U] = 0.0
 
 
@@ -249,7 +250,7 @@ def rollout(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, rec):
     stats = np.empty(NST)
     reset_observer(S, E, P, a_base[0], obs)
     k1, a_seat, f_mr = start(S, P, a_base[0], 0.0)
-    K._record(S, a_seat, f_mr, rec, 0)
+    K._record(S, load_y(S), a_seat, f_mr, rec, 0)
     k = 0
     u = 0.0
     while k < N - 1:

@@ -314,19 +314,6 @@ def start(S, P, ab, u):
 
 
 @njit(**_INLINE)
-def contact_side(y, P):
-    """Which side of each non-smooth boundary the state ``y`` is on (a small code:
-    off / on either limit stop, times off / in either free-play contact)."""
-    xs = P[P_X_STOP]
-    code = 1 if y[0] > xs else (2 if y[0] < -xs else 0)
-    g = P[P_GAP]
-    if g > 0.0 and P[P_SERIES] > 0.0:
-        e = y[0] - y[4]
-        code += 3 if e > g else (6 if e < -g else 0)
-    return code
-
-
-@njit(**_INLINE)
 def _boundary(y, P, stop):
     """Signed distance to the limit stops (``stop``) or into the free play's contact."""
     if stop:
@@ -356,17 +343,23 @@ def _substeps(S, P, y, k1, k, a0, a1, u_now, Ts, n_sub, delayed):
     a_seat = 0.0
     f_mr = 0.0
     da = (a1 - a0) / n_sub
-    side = contact_side(y, P)
+    xs = P[P_X_STOP]
+    g = P[P_GAP]
+    gap = g > 0.0 and P[P_SERIES] > 0.0
+    on_stop = abs(y[0]) > xs
+    in_contact = gap and abs(y[0] - y[4]) > g
     for j in range(n_sub):
         u = _delayed_u(S, P, k, j, n_sub, Ts) if delayed else u_now
         k1 = _with_di(k1, y, u, P)
         ta = a0 + da * j
         yn, k1n, a_seat, f_mr = rk4_step(y, k1, ta + 0.5 * da, ta + da, u, h, P)
-        new_side = contact_side(yn, P)
-        if new_side != side:
-            yn, k1n, a_seat, f_mr = _split_step(y, k1, yn, ta, da, u, h, P, (side % 3) != (new_side % 3))
-            new_side = contact_side(yn, P)
-        y, k1, side = yn, k1n, new_side
+        stop_n = abs(yn[0]) > xs
+        contact_n = gap and abs(yn[0] - yn[4]) > g
+        if stop_n != on_stop or contact_n != in_contact:
+            yn, k1n, a_seat, f_mr = _split_step(y, k1, yn, ta, da, u, h, P, stop_n != on_stop)
+            stop_n = abs(yn[0]) > xs
+            contact_n = gap and abs(yn[0] - yn[4]) > g
+        y, k1, on_stop, in_contact = yn, k1n, stop_n, contact_n
     return y, k1, a_seat, f_mr
 
 
@@ -390,20 +383,20 @@ def advance_sample(S, P, y, k1, a0, a1, u_cmd, Ts, n_sub):
     if delayed:
         S[S_RING + k % (S.shape[0] - S_RING)] = u_now
     y, k1n, a_seat, f_mr = _substeps(S, P, y, k1, k, a0, a1, u_now, Ts, n_sub, delayed)
-    store_y(S, y)
     S[S_VS] += 0.5 * (a0 + a1) * Ts
     S[S_K] = k + 1
     return y, k1n, a_seat, f_mr
 
 
 @njit(**_INLINE)
-def _record(S, a_seat, f_mr, rec, k):
+def _record(S, y, a_seat, f_mr, rec, k):
+    """Row ``k`` of ``rec`` for the state ``y`` (base velocity from ``S``)."""
     rec[k, R_A_SEAT] = a_seat
-    rec[k, R_X] = S[S_X]
-    rec[k, R_V] = S[S_V]
-    rec[k, R_I] = S[S_I]
+    rec[k, R_X] = y[0]
+    rec[k, R_V] = y[1]
+    rec[k, R_I] = y[3]
     rec[k, R_F_MR] = f_mr
-    rec[k, R_V_ABS] = S[S_V] + S[S_VS]
+    rec[k, R_V_ABS] = y[1] + S[S_VS]
 
 
 @njit(**_HOT)
@@ -413,11 +406,12 @@ def integrate(S, P, a_base, u, Ts, n_sub, rec):
     i, F_mr and v_abs at every sample time, row 0 being the current state."""
     N = a_base.shape[0]
     k1, a_seat, f_mr = start(S, P, a_base[0], u[0])
-    _record(S, a_seat, f_mr, rec, 0)
     y = load_y(S)
+    _record(S, y, a_seat, f_mr, rec, 0)
     for k in range(N - 1):
         y, k1, a_seat, f_mr = advance_sample(S, P, y, k1, a_base[k], a_base[k + 1], u[k], Ts, n_sub)
-        _record(S, a_seat, f_mr, rec, k + 1)
+        _record(S, y, a_seat, f_mr, rec, k + 1)
+    store_y(S, y)
 
 
 @njit(cache=True, fastmath=_FM, parallel=True)
