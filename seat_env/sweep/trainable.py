@@ -2,8 +2,9 @@
 
 Each ``eval_every`` timesteps (and at the end) the trial saves its policy,
 scores it on the validation front and calls ``tune.report`` with the physical
-metrics and a checkpoint (``policy.zip`` for ``agents.policy``, ``model.zip``
-for SB3 to continue from, ``state.json``). A trial Tune restarts, after its
+metrics and a checkpoint (``policy.zip``: the network, the optimiser state and
+``seat_env.json``, which ``agents.policy`` scores and ``train`` continues from
+reading tensors only; ``state.json``). A trial Tune restarts, after its
 worker died or the sweep was resumed, continues from its latest checkpoint; one
 whose latest checkpoint is its final one reports it again and trains no more.
 """
@@ -51,7 +52,6 @@ def _reporter(spec: dict, cfg: dict, front: dict, seed: int, state: dict):
             self.t0 = now
             with tempfile.TemporaryDirectory(prefix="seat-env-ckpt-") as d:
                 save_policy(self.model, Path(d) / "policy.zip", cfg, self.training_env, self.num_timesteps, seed)
-                self.model.save(str(Path(d) / "model.zip"))
                 scored = score(PolicyAgent.load(Path(d) / "policy.zip"), front)
                 state["timesteps"] = int(self.num_timesteps)
                 state["points"] = scored["points"]
@@ -90,8 +90,8 @@ def run_trial(config: dict[str, Any], spec: dict[str, Any], front: dict[str, Any
         if ckpt is not None:
             with ckpt.as_directory() as d:
                 state = json.loads((Path(d) / "state.json").read_text())
-                init = work / "model.zip"
-                shutil.copy(Path(d) / "model.zip", init)
+                init = work / "policy.zip"
+                shutil.copy(Path(d) / "policy.zip", init)
             state["restored_from"] = state["timesteps"]
         state["attempts"] += 1
         if ckpt is not None and state["metrics"]["finished"]:
