@@ -130,10 +130,17 @@ def min_internal_hz(params) -> float:
     return 0.0
 
 
-def substeps_for(P: np.ndarray, Ts: float, n_sub: int) -> int:
+@njit(**_INLINE)
+def plant_substeps(P, Ts, n_sub):
     """RK4 sub-steps per sample of period ``Ts`` for the plant ``P``: at least
-    ``n_sub`` and at least its own minimum rate (the kernel applies the same rule)."""
-    return max(int(n_sub), int(math.ceil(float(np.max(P[..., P_MIN_RATE])) * Ts - 1e-9)))
+    ``n_sub`` and at least its own minimum rate (``P_MIN_RATE``)."""
+    return max(n_sub, int(math.ceil(P[P_MIN_RATE] * Ts - 1e-9)))
+
+
+def substeps_for(P: np.ndarray, Ts: float, n_sub: int) -> int:
+    """:func:`plant_substeps` of the most demanding row of ``P``."""
+    rows = np.atleast_2d(P)
+    return max(plant_substeps(row, float(Ts), int(n_sub)) for row in rows)
 
 
 def ring_length(delay_s: float, Ts: float) -> int:
@@ -369,7 +376,7 @@ def advance_sample(S, P, y, k1, a0, a1, u_cmd, Ts, n_sub):
     ``u_cmd`` held) from the state in ``S`` whose derivative is ``k1``, in
     ``n_sub`` RK4 sub-steps or more if the plant needs them (``P_MIN_RATE``). Returns ``(k1_next, a_seat, F_mr)`` at the end of the sample."""
     k = int(S[S_K])
-    n_sub = max(n_sub, int(math.ceil(P[P_MIN_RATE] * Ts - 1e-9)))
+    n_sub = plant_substeps(P, Ts, n_sub)
     u_now = clip_u(u_cmd, P)
     if P[P_DRIVER_TAU] > 0.0:
         # the driver's first-order lag on the held command, exact per sample for a
