@@ -28,8 +28,8 @@ from .registration import CONTROL_HZ, EPISODE_S
 from .rewards import WdReward
 from .sensors import F_HP_DEFAULT, NO, OBS_LIMITS, OBS_NAMES, O_A_SEAT, O_U_PREV, O_X_REL
 from .simulate import (INTERNAL_HZ, NREC, R_U, W_K, W_NSUB, W_POLE, W_SPC, W_STOP_PEN, W_STROKE_PEN, W_TS,
-                       W_WD_SCALE, W_XSOFT, env_reset, env_step, env_step_record, padded_wd_sos, substeps,
-                       workspace_size, workspace_views)
+                       W_WD_SCALE, W_XSOFT, compiled_for, env_reset, env_step, env_step_record, padded_wd_sos,
+                       substeps, workspace_size, workspace_views)
 
 Range = float | tuple[float, float]
 
@@ -218,7 +218,6 @@ class SeatSuspensionEnv(gym.Env):
         self.render_mode = render_mode
 
         p = self.params
-        self._u_lo, self._u_hi = p.u_min, p.u_max
         self.action_space = spaces.Box(np.float32(p.u_min), np.float32(p.u_max), (1,), np.float32)
         hi = np.array(OBS_LIMITS, dtype=np.float32)
         self.observation_space = spaces.Box(-hi, hi, dtype=np.float32)
@@ -247,6 +246,7 @@ class SeatSuspensionEnv(gym.Env):
         self.load_kg = self.load_range[0]
         self.rms_ms2 = self.rms_range[0]
         self._steps_left = -1  # never reset
+        self._env_step = env_step
         self.record = bool(record)
         self._rec = np.zeros((0, NREC))
 
@@ -307,6 +307,7 @@ class SeatSuspensionEnv(gym.Env):
             raise InputError(f"reset: {exc}") from None
         self._rec = np.zeros((self._a_base.size, NREC)) if self.record else np.zeros((0, NREC))
         env_reset(self._W, self._a_base, self._out, self._rec)
+        self._env_step = compiled_for(env_step, self._W, self._a_base, self._out, 0.0)
         self._wd_scale = self._W[W_WD_SCALE] = self.wd_scale_for(self._a_base)
         self._steps_left = (self._a_base.size - 1) // self.samples_per_step
         self._history = [self._out.copy()] if self.render_mode else []
@@ -331,7 +332,7 @@ class SeatSuspensionEnv(gym.Env):
             reward, r_wd, r_stop, u_applied, contact, s_tx = env_step_record(self._W, self._a_base, self._out, u,
                                                                              self._rec)
         else:
-            reward, r_wd, r_stop, u_applied, contact, s_tx = env_step(self._W, self._a_base, self._out, u)
+            reward, r_wd, r_stop, u_applied, contact, s_tx = self._env_step(self._W, self._a_base, self._out, u)
         if not self._jit_reward:
             reward, r_wd, r_stop = self.reward_fn(self._stats.tolist(), self._wd_scale)
         self._steps_left -= 1
@@ -342,7 +343,7 @@ class SeatSuspensionEnv(gym.Env):
         if self._history:
             self._history.append(self._out.copy())
         info = {"reward_wd": r_wd, "reward_stop": r_stop, "u_applied": u_applied,
-                "u_clipped": not (self._u_lo <= u <= self._u_hi), "stop_contact": contact, "s_tx_mm": s_tx}
+                "u_clipped": u_applied != u, "stop_contact": contact, "s_tx_mm": s_tx}
         return self._out.copy(), reward, False, self._steps_left <= 0, info
 
     @staticmethod

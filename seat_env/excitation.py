@@ -71,16 +71,50 @@ def _check(rms_ms2, duration_s: float, fs: float, band_hz) -> tuple[int, float, 
     return n, lo, hi
 
 
-@lru_cache(maxsize=8)
-def _head_basis(n_fft: int, i0: int, i1: int, m: int) -> np.ndarray:
-    """``(2 / n_fft) exp(2 pi i k j / n_fft)`` for bins ``i0 <= k < i1`` and samples
-    ``j < m``: the first ``m`` samples of an inverse real FFT whose spectrum is
-    zero outside those bins, as one matrix product (the fade-in needs only those)."""
-    k = np.arange(i0, i1)
-    j = np.arange(m)
-    E = (2.0 / n_fft) * np.exp(2j * np.pi * np.outer(k, j) / n_fft)
-    E.flags.writeable = False
-    return E
+@dataclass(frozen=True)
+class _Plan:
+    """What every row of one ``(n, fs, band, ramp)`` shares: the FFT length, the
+    in-band bins ``i0 <= k < i1`` at angular frequencies ``w``, and the fade-in."""
+
+    n_fft: int
+    i0: int
+    i1: int
+    w: np.ndarray
+    m: int
+    win: np.ndarray
+    dwin: np.ndarray
+    head: np.ndarray | None   # (2L x m): in-band (Re, Im) of a row -> its fade-in term
+    motion: np.ndarray | None  # (2L x 2m): -> the first m samples of q and of v
+
+
+@lru_cache(maxsize=4)
+def _plan(n: int, fs: float, lo: float, hi: float, ramp_s: float, with_motion: bool) -> _Plan:
+    """The fade-in needs the displacement q and velocity v over its first ``m``
+    samples only. Of an inverse real FFT whose spectrum ``B_k`` is zero outside the
+    band, sample ``j`` is ``sum_k Re(B_k (2/n_fft) exp(2 pi i k j / n_fft))``; with
+    ``Q_k = -B_k / w_k^2`` and ``V_k = B_k / (i w_k)`` the fade-in's term
+    ``w'' q + 2 w' v`` is then one real matrix product on ``(Re B, Im B)``."""
+    n_fft = sp_fft.next_fast_len(n, real=True)  # synthesised on a fast FFT length, then cut to n
+    f = np.fft.rfftfreq(n_fft, 1.0 / fs)
+    i0, i1 = int(np.searchsorted(f, lo, "left")), int(np.searchsorted(f, hi, "right"))  # f[i0:i1] in band
+    w = 2 * np.pi * f[i0:i1]
+    m = min(n, int(np.ceil(ramp_s * fs))) if ramp_s > 0 else 0
+    win, dwin, ddwin = _smoothstep(np.arange(m) / fs, ramp_s) if m else (np.zeros(0),) * 3
+    head = motion = None
+    if m:
+        theta = (2 * np.pi / n_fft) * np.outer(np.arange(i0, i1), np.arange(m))
+        c, s = (2.0 / n_fft) * np.cos(theta), (2.0 / n_fft) * np.sin(theta)
+        del theta
+        iw, iw2 = (1.0 / w)[:, None], (1.0 / w ** 2)[:, None]
+        q_re, q_im = -c * iw2, s * iw2          # Re(Q E) = Re B * q_re + Im B * q_im
+        v_re, v_im = s * iw, c * iw             # Re(V E) = Re B * v_re + Im B * v_im
+        head = np.vstack([q_re * ddwin + v_re * (2 * dwin), q_im * ddwin + v_im * (2 * dwin)])
+        if with_motion:
+            motion = np.vstack([np.hstack([q_re, v_re]), np.hstack([q_im, v_im])])
+    for arr in (w, win, dwin, head, motion):
+        if arr is not None:
+            arr.flags.writeable = False
+    return _Plan(n_fft, i0, i1, w, m, win, dwin, head, motion)
 
 
 def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPER_BAND_HZ,
@@ -88,44 +122,41 @@ def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPE
     """Rows of :func:`white_noise` (one per seed, RMS per row) in one batched FFT.
 
     Returns ``a`` (B x n), or ``(a, v, q)`` with ``with_motion``; row ``b`` equals
-    ``white_noise(rms_ms2[b], duration_s, fs, seeds[b], ...)`` bit for bit. The
-    fade-in needs the displacement and velocity over its first ``ramp_s`` only:
-    they come from a matrix product on the in-band bins, not from two more FFTs."""
+    ``white_noise(rms_ms2[b], duration_s, fs, seeds[b], ...)`` bit for bit, in any
+    batch (every per-row product is taken row by row)."""
     n, lo, hi = _check(rms_ms2, duration_s, fs, band_hz)
     seeds = list(seeds)
-    rms = np.broadcast_to(np.asarray(rms_ms2, dtype=float), (len(seeds),))
-    n_fft = sp_fft.next_fast_len(n, real=True)  # synthesised on a fast FFT length, then cut to n
-    f = np.fft.rfftfreq(n_fft, 1.0 / fs)
-    i0, i1 = int(np.searchsorted(f, lo, "left")), int(np.searchsorted(f, hi, "right"))  # f[i0:i1] in band
-    w = 2 * np.pi * f[i0:i1]
-    phases = np.stack([np.random.default_rng(s).random(i1 - i0) for s in seeds])
+    B = len(seeds)
+    rms = np.broadcast_to(np.asarray(rms_ms2, dtype=float), (B,))
+    pl = _plan(n, float(fs), lo, hi, float(ramp_s), bool(with_motion))
+    L = pl.i1 - pl.i0
+    phases = np.empty((B, L))
+    for b, seed in enumerate(seeds):
+        phases[b] = np.random.Generator(np.random.PCG64(seed)).random(L)  # = default_rng(seed)
     band_a = np.exp(2j * np.pi * phases)
-    spec_a = np.zeros((len(seeds), f.size), dtype=complex)
-    spec_a[:, i0:i1] = band_a
-    a = sp_fft.irfft(spec_a, n_fft, axis=-1, workers=-1)[:, :n]
-    del spec_a
-    band_q, band_v = -band_a / w ** 2, band_a / (1j * w)
+    spec = np.zeros((B, pl.n_fft // 2 + 1), dtype=complex)
+    spec[:, pl.i0:pl.i1] = band_a
+    a = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
     if with_motion:
-        spec = np.zeros((len(seeds), f.size), dtype=complex)
-        spec[:, i0:i1] = band_q
-        q = sp_fft.irfft(spec, n_fft, axis=-1, workers=-1)[:, :n]
-        spec[:, i0:i1] = band_v
-        v = sp_fft.irfft(spec, n_fft, axis=-1, workers=-1)[:, :n]
-        del spec
-    if ramp_s > 0:
-        m = min(n, int(np.ceil(ramp_s * fs)))
-        E = _head_basis(n_fft, i0, i1, m)
-        # row by row: the same product for every row, whatever the batch (bit for bit)
-        q0 = np.stack([(row @ E).real for row in band_q])
-        v0 = np.stack([(row @ E).real for row in band_v])
-        t = np.arange(m) / fs
-        win, dwin, ddwin = _smoothstep(t, ramp_s)
-        a[:, :m] = ddwin * q0 + 2 * dwin * v0 + win * a[:, :m]
+        spec[:, pl.i0:pl.i1] = -band_a / pl.w ** 2
+        q = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
+        spec[:, pl.i0:pl.i1] = band_a / (1j * pl.w)
+        v = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
+    del spec
+    if pl.m:
+        m = pl.m
+        re_im = np.concatenate([band_a.real, band_a.imag], axis=1)
+        a_head = a[:, :m]
+        for b in range(B):
+            a_head[b] *= pl.win
+            a_head[b] += re_im[b] @ pl.head
         if with_motion:
-            q[:, :m] = win * q0
-            v[:, :m] = dwin * q0 + win * v0
-    scale = (rms / np.sqrt(np.mean(a ** 2, axis=-1)))[:, None]
-    a = a * scale
+            for b in range(B):
+                qv = re_im[b] @ pl.motion
+                q[b, :m] = pl.win * qv[:m]
+                v[b, :m] = pl.dwin * qv[:m] + pl.win * qv[m:]
+    scale = (rms / np.sqrt(np.mean(np.square(a), axis=-1)))[:, None]
+    a = a * scale  # also makes the rows contiguous (the FFT's are n_fft long)
     if not with_motion:
         return a
     return a, v * scale, q * scale

@@ -9,16 +9,12 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def sos_step(sos, zi, x):
-    """One sample through a cascade of biquads (transposed direct form II, as
-    ``scipy.signal.sosfilt``); ``zi`` (2 per section) is updated in place."""
-    for s in range(sos.shape[0]):
-        b0, b1, b2, a1, a2 = sos[s, 0], sos[s, 1], sos[s, 2], sos[s, 4], sos[s, 5]
-        y = b0 * x + zi[2 * s]
-        zi[2 * s] = b1 * x - a1 * y + zi[2 * s + 1]
-        zi[2 * s + 1] = b2 * x - a2 * y
-        x = y
-    return x
+def biquad(c, x, z0, z1):
+    """One sample through one biquad ``c = (b0, b1, b2, 1, a1, a2)`` (a row of a
+    scipy ``sos``) in transposed direct form II, as ``scipy.signal.sosfilt``, with
+    its state ``(z0, z1)`` passed and returned: ``(y, z0', z1')``."""
+    y = c[0] * x + z0
+    return y, c[1] * x - c[4] * y + z1, c[2] * x - c[5] * y
 
 
 def highpass_pole(f_hz: float, Ts: float) -> float:

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -20,7 +21,7 @@ from . import metrics
 from .control import law_u, law_vector
 from .errors import InputError
 from .excitation import Excitation
-from .filters import highpass_pole, highpass_step, sos_step
+from .filters import biquad, highpass_pole, highpass_step
 from .params import PlantParams
 from .plant import kernel as K
 from .plant.kernel import P_X_STOP, S_V, S_VS, S_X, advance_sample, clip_u, load_y, start, store_y
@@ -87,13 +88,19 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     x_min = np.inf
     recording = rec is not None and rec.shape[0] > 0
     y = load_y(S)
+    # the sensors' and the Wd filter's states stay in registers over the step
+    # (E is a view of the workspace that S lives in: stores to it would be reloaded)
+    v_hp, v_raw = E[E_VABS], E[E_VABS_RAW]
+    z0, z1, z2, z3, z4, z5 = E[E_WD], E[E_WD + 1], E[E_WD + 2], E[E_WD + 3], E[E_WD + 4], E[E_WD + 5]
     for j in range(n):
         k = k0 + j
         y, k1, a_seat, f_mr = advance_sample(S, P, y, k1, a_base[k], a_base[k + 1], u_cmd, Ts, n_sub)
         v_abs = y[1] + S[S_VS]
-        E[E_VABS] = highpass_step(E[E_VABS], v_abs, E[E_VABS_RAW], pole)
-        E[E_VABS_RAW] = v_abs
-        aw = sos_step(sos, E[E_WD:], a_seat)
+        v_hp = highpass_step(v_hp, v_abs, v_raw, pole)
+        v_raw = v_abs
+        aw, z0, z1 = biquad(sos[0], a_seat, z0, z1)
+        aw, z2, z3 = biquad(sos[1], aw, z2, z3)
+        aw, z4, z5 = biquad(sos[2], aw, z4, z5)
         sum_aw2 += aw * aw
         x = y[0]
         depth = abs(x) - x_stop
@@ -109,6 +116,8 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
             K._record(S, y, a_seat, f_mr, rec, k + 1)
             rec[k, R_U] = u_cmd
     store_y(S, y)
+    E[E_VABS], E[E_VABS_RAW] = v_hp, v_raw
+    E[E_WD], E[E_WD + 1], E[E_WD + 2], E[E_WD + 3], E[E_WD + 4], E[E_WD + 5] = z0, z1, z2, z3, z4, z5
     u_applied = clip_u(u_cmd, P)
     E[E_A_SEAT] = a_seat
     E[E_U_PREV] = u_applied
@@ -194,6 +203,19 @@ def env_step_record(W, a_base, out, u, rec):
 def env_step(W, a_base, out, u):
     """:func:`env_step_record` without a trajectory."""
     return env_step_record(W, a_base, out, u, None)
+
+
+def compiled_for(dispatcher, *args):
+    """The compiled version of the jitted ``dispatcher`` for exactly the types of
+    ``args``, callable without numba's per-call type resolution (a third of the
+    call's cost on a 2 us env step). Only for arguments of those very types (the
+    caller's own buffers): it does not check them. The dispatcher itself where
+    numba does not expose that version."""
+    try:
+        entry = dispatcher.compile(tuple(numba.typeof(a) for a in args))
+    except (AttributeError, TypeError, ValueError, NotImplementedError):
+        return dispatcher
+    return entry if callable(entry) else dispatcher
 
 
 @njit(**_HOT)
