@@ -117,18 +117,41 @@ def _plan(n: int, fs: float, lo: float, hi: float, ramp_s: float, with_motion: b
     return _Plan(n_fft, i0, i1, w, m, win, dwin, head, motion)
 
 
+#: Rows synthesised together: the temporaries of a block stay within a few MB.
+BLOCK_ROWS = 16
+
+
 def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPER_BAND_HZ,
-                      ramp_s: float = 1.0, with_motion: bool = False):
-    """Rows of :func:`white_noise` (one per seed, RMS per row) in one batched FFT.
+                      ramp_s: float = 1.0, with_motion: bool = False, out: np.ndarray | None = None):
+    """Rows of :func:`white_noise` (one per seed, RMS per row), in batched FFTs.
 
     Returns ``a`` (B x n), or ``(a, v, q)`` with ``with_motion``; row ``b`` equals
     ``white_noise(rms_ms2[b], duration_s, fs, seeds[b], ...)`` bit for bit, in any
-    batch (every per-row product is taken row by row)."""
+    batch (every per-row product is taken row by row). ``out``: a C-contiguous
+    float64 (B x n) array to write ``a`` into (and return)."""
     n, lo, hi = _check(rms_ms2, duration_s, fs, band_hz)
     seeds = list(seeds)
     B = len(seeds)
     rms = np.broadcast_to(np.asarray(rms_ms2, dtype=float), (B,))
     pl = _plan(n, float(fs), lo, hi, float(ramp_s), bool(with_motion))
+    if out is None:
+        out = np.empty((B, n))
+    elif not (isinstance(out, np.ndarray) and out.shape == (B, n) and out.dtype == np.float64
+              and out.flags.c_contiguous and out.flags.writeable):
+        raise InputError(f"white_noise_batch: out must be a writeable C-contiguous float64 array of shape "
+                         f"({B}, {n})")
+    v = np.empty((B, n)) if with_motion else None
+    q = np.empty((B, n)) if with_motion else None
+    for b0 in range(0, B, BLOCK_ROWS):
+        rows = slice(b0, min(B, b0 + BLOCK_ROWS))
+        _synthesise(pl, n, seeds[rows], rms[rows], out[rows], None if v is None else v[rows],
+                    None if q is None else q[rows])
+    return (out, v, q) if with_motion else out
+
+
+def _synthesise(pl: _Plan, n: int, seeds, rms: np.ndarray, a_out: np.ndarray, v_out, q_out) -> None:
+    """One block of :func:`white_noise_batch` into ``a_out`` (and ``v_out``, ``q_out``)."""
+    B = len(seeds)
     L = pl.i1 - pl.i0
     phases = np.empty((B, L))
     for b, seed in enumerate(seeds):
@@ -137,12 +160,12 @@ def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPE
     spec = np.zeros((B, pl.n_fft // 2 + 1), dtype=complex)
     spec[:, pl.i0:pl.i1] = band_a
     a = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
-    if with_motion:
+    motion = v_out is not None
+    if motion:
         spec[:, pl.i0:pl.i1] = -band_a / pl.w ** 2
         q = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
         spec[:, pl.i0:pl.i1] = band_a / (1j * pl.w)
         v = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
-    del spec
     if pl.m:
         m = pl.m
         re_im = np.concatenate([band_a.real, band_a.imag], axis=1)
@@ -150,16 +173,15 @@ def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPE
         for b in range(B):
             a_head[b] *= pl.win
             a_head[b] += re_im[b] @ pl.head
-        if with_motion:
-            for b in range(B):
+            if motion:
                 qv = re_im[b] @ pl.motion
                 q[b, :m] = pl.win * qv[:m]
                 v[b, :m] = pl.dwin * qv[:m] + pl.win * qv[m:]
     scale = (rms / np.sqrt(np.mean(np.square(a), axis=-1)))[:, None]
-    a = a * scale  # also makes the rows contiguous (the FFT's are n_fft long)
-    if not with_motion:
-        return a
-    return a, v * scale, q * scale
+    np.multiply(a, scale, out=a_out)
+    if motion:
+        np.multiply(v, scale, out=v_out)
+        np.multiply(q, scale, out=q_out)
 
 
 def white_noise(rms_ms2: float, duration_s: float, fs: float = 1000.0, seed: int | None = 0,

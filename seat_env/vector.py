@@ -9,6 +9,7 @@ same kernel, step for step. :class:`SB3VecEnv` adapts it to Stable-Baselines3.
 
 from __future__ import annotations
 
+import math
 from typing import Any, Sequence
 
 import numpy as np
@@ -78,6 +79,7 @@ class SeatSuspensionVectorEnv(VectorEnv):
         self._out = np.zeros((n, NO), dtype=np.float32)
         self._u = np.zeros(n)
         self._active = np.ones(n, dtype=bool)
+        self._all_active = True
         self._steps_left = np.zeros(n, dtype=np.int64)
         self._res = np.zeros((n, NRES))
         self._autoreset = np.zeros(n, dtype=bool)
@@ -102,10 +104,13 @@ class SeatSuspensionVectorEnv(VectorEnv):
         eps = [t.draw_episode(self._rngs[i], options) for i in rows]
         noise_rows = [j for j, ep in enumerate(eps) if ep.a_base is None]
         if noise_rows:
+            every_row = len(noise_rows) == self.num_envs  # then rows is 0..N-1: straight into a_base
             a = white_noise_batch([eps[j].rms_ms2 for j in noise_rows], t.n_samples / t.sample_hz, t.sample_hz,
-                                  [eps[j].excitation_seed for j in noise_rows], band_hz=t.band_hz)
-            for k, j in enumerate(noise_rows):
-                self._a_base[rows[j]] = a[k]
+                                  [eps[j].excitation_seed for j in noise_rows], band_hz=t.band_hz,
+                                  out=self._a_base if every_row else None)
+            if not every_row:
+                for k, j in enumerate(noise_rows):
+                    self._a_base[rows[j]] = a[k]
         for j, ep in enumerate(eps):
             i = rows[j]
             if ep.a_base is not None:
@@ -144,48 +149,55 @@ class SeatSuspensionVectorEnv(VectorEnv):
         except (TypeError, ValueError):
             raise ValueError(f"SeatSuspension-v0 vector step: actions must be {self.num_envs} voltages in V "
                              f"(shape ({self.num_envs}, 1)), got {np.shape(actions)}") from None
-        bad = np.isnan(u)
-        if bad.any():
-            raise ValueError(f"SeatSuspension-v0 vector step: action of env {int(np.argmax(bad))} is NaN")
-        p = self.params
-        clipped = ~((u >= p.u_min) & (u <= p.u_max))
+        if math.isnan(u.sum()):  # one reduction; the search only when it is NaN (a NaN or +inf + -inf)
+            bad = np.isnan(u)
+            if bad.any():
+                raise ValueError(f"SeatSuspension-v0 vector step: action of env {int(np.argmax(bad))} is NaN")
         mode = self.metadata["autoreset_mode"]
-        resetting = self._autoreset.copy() if mode is AutoresetMode.NEXT_STEP else np.zeros(self.num_envs, bool)
+        next_step = mode is AutoresetMode.NEXT_STEP
+        resetting = self._autoreset.any() if next_step else False
+        if resetting:
+            reset_rows = np.flatnonzero(self._autoreset)
+            np.logical_not(self._autoreset, out=self._active)
+        elif not self._all_active:
+            self._active[:] = True
+        self._all_active = not resetting
         self._u[:] = u
-        np.logical_not(resetting, out=self._active)
-        res = self._res
-        self._step_kernel(self._W, self._a_base, self._out, self._u, self._active, res)
+        self._step_kernel(self._W, self._a_base, self._out, self._u, self._active, self._res)
+        res = self._res.T.copy()  # one fresh array; the returned columns are its rows
         if self._wdr:
-            rewards, r_wd, r_stop = res[:, RES_R].copy(), res[:, RES_R_WD].copy(), res[:, RES_R_STOP].copy()
+            rewards, r_wd, r_stop = res[RES_R], res[RES_R_WD], res[RES_R_STOP]
         else:
             st = self._W[:, W_ST:W_OBS]
             rwd = [self.template.reward_fn(row.tolist(), sc) for row, sc in zip(st, self._wd_scale)]
             rewards, r_wd, r_stop = (np.array(c) for c in zip(*rwd))
-        self._steps_left -= self._active
-        truncated = (self._steps_left <= 0) & self._active
-        terminated = np.zeros(self.num_envs, dtype=bool)
+        if resetting:
+            self._steps_left -= self._active
+            truncated = (self._steps_left <= 0) & self._active
+        else:
+            self._steps_left -= 1
+            truncated = self._steps_left <= 0
         infos: dict[str, Any] = {
-            "reward_wd": r_wd, "reward_stop": r_stop, "u_applied": res[:, RES_U].copy(), "u_clipped": clipped,
-            "stop_contact": res[:, RES_CONTACT] > 0, "s_tx_mm": res[:, RES_S_TX].copy()}
-        if resetting.any():
-            rows = np.flatnonzero(resetting)
-            self._reset_rows(rows, None)
-            rewards[rows] = 0.0
+            "reward_wd": r_wd, "reward_stop": r_stop, "u_applied": res[RES_U], "u_clipped": res[RES_U] != u,
+            "stop_contact": res[RES_CONTACT] > 0, "s_tx_mm": res[RES_S_TX], **self._info_masks}
+        if resetting:
+            self._reset_rows(reset_rows, None)
+            rewards[reset_rows] = 0.0
             for key in ("reward_wd", "reward_stop"):
-                infos[key][rows] = 0.0
-            infos["stop_contact"][rows] = False
-            infos["u_clipped"][rows] = False
-            infos["s_tx_mm"][rows] = 0.0
+                infos[key][reset_rows] = 0.0
+            infos["stop_contact"][reset_rows] = False
+            infos["u_clipped"][reset_rows] = False
+            infos["s_tx_mm"][reset_rows] = 0.0
         obs = self._out.copy()
-        if mode is AutoresetMode.SAME_STEP and truncated.any():
+        terminated = np.zeros(self.num_envs, dtype=bool)
+        if not next_step and truncated.any():
             rows = np.flatnonzero(truncated)
             infos["final_obs"] = obs.copy()
             infos["_final_obs"] = truncated.copy()
             self._reset_rows(rows, None)
             obs[rows] = self._out[rows]
-        else:
-            self._autoreset |= truncated | terminated
-        infos.update(self._info_masks)
+        elif next_step:
+            self._autoreset |= truncated
         return obs, rewards, terminated, truncated, infos
 
     def close_extras(self, **kwargs):
