@@ -88,6 +88,7 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     x_min = np.inf
     recording = rec is not None and rec.shape[0] > 0
     y = load_y(S)
+    n_sub = K.plant_substeps(P, Ts, n_sub)
     # the sensors' and the Wd filter's states stay in registers over the step
     # (E is a view of the workspace that S lives in: stores to it would be reloaded)
     v_hp, v_raw = E[E_VABS], E[E_VABS_RAW]

@@ -349,7 +349,7 @@ def _substeps(S, P, y, k1, k, a0, a1, u_now, Ts, n_sub, delayed):
     h = Ts / n_sub
     a_seat = 0.0
     f_mr = 0.0
-    da = (a1 - a0) / n_sub
+    da = a1 - a0 if n_sub == 1 else (a1 - a0) / n_sub  # the same bits, without a division per sample
     xs = P[P_X_STOP]
     g = P[P_GAP]
     gap = g > 0.0 and P[P_SERIES] > 0.0
@@ -373,10 +373,11 @@ def _substeps(S, P, y, k1, k, a0, a1, u_now, Ts, n_sub, delayed):
 @njit(**_INLINE)
 def advance_sample(S, P, y, k1, a0, a1, u_cmd, Ts, n_sub):
     """Integrate one sample period (``a_base`` from ``a0`` to ``a1``, command
-    ``u_cmd`` held) from the state in ``S`` whose derivative is ``k1``, in
-    ``n_sub`` RK4 sub-steps or more if the plant needs them (``P_MIN_RATE``). Returns ``(k1_next, a_seat, F_mr)`` at the end of the sample."""
+    ``u_cmd`` held) from the state in ``S`` whose derivative is ``k1``, in the
+    plant's ``n_sub`` RK4 sub-steps (:func:`plant_substeps`, which the caller
+    takes once per run of samples). Returns ``(y, k1_next, a_seat, F_mr)`` at the
+    end of the sample."""
     k = int(S[S_K])
-    n_sub = plant_substeps(P, Ts, n_sub)
     u_now = clip_u(u_cmd, P)
     if P[P_DRIVER_TAU] > 0.0:
         # the driver's first-order lag on the held command, exact per sample for a
@@ -415,6 +416,7 @@ def integrate(S, P, a_base, u, Ts, n_sub, rec):
     k1, a_seat, f_mr = start(S, P, a_base[0], u[0])
     y = load_y(S)
     _record(S, y, a_seat, f_mr, rec, 0)
+    n_sub = plant_substeps(P, Ts, n_sub)
     for k in range(N - 1):
         y, k1, a_seat, f_mr = advance_sample(S, P, y, k1, a_base[k], a_base[k + 1], u[k], Ts, n_sub)
         _record(S, y, a_seat, f_mr, rec, k + 1)
