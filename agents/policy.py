@@ -21,6 +21,7 @@ from seat_env.errors import InputError
 
 from .base import Agent
 from seat_env.history import ObsHistory
+from seat_env.sensors import NO
 
 META_NAME = "seat_env.json"
 ALGOS = ("ppo", "sac", "td3")
@@ -76,8 +77,6 @@ def model_description(model, policy: str = "MlpPolicy") -> dict[str, Any]:
 
 def obs_dim(meta: dict[str, Any]) -> int:
     """Length of the policy's input: six sensors times the frame stack."""
-    from seat_env.sensors import NO
-
     return NO * int(meta.get("frame_stack", 1))
 
 
@@ -108,9 +107,30 @@ def build_model(meta: dict[str, Any], path: str | Path):
     return model
 
 
-def load_weights(model, path: str | Path, mismatch: str = "does not fit the network in " + META_NAME) -> None:
+def widen_frames(source: dict, target: dict, frames_from: int, frames_to: int) -> dict:
+    """``source``'s tensors for a network that sees ``frames_to`` stacked
+    observations instead of ``frames_from`` (oldest first): each input layer's
+    weights go to the newest frames, zeros to the older ones, so that the wider
+    network starts as the same policy (and learns to use the history)."""
+    if frames_to < frames_from:
+        raise InputError(f"a policy of frame stack {frames_from} cannot start one of frame stack {frames_to}")
+    out = dict(source)
+    for key, t in target.items():
+        s = source.get(key)
+        if (s is not None and s.ndim == 2 and t.ndim == 2 and s.shape[0] == t.shape[0]
+                and s.shape[1] == NO * frames_from and t.shape[1] == NO * frames_to):
+            w = t.new_zeros(t.shape)
+            w[:, -s.shape[1]:] = s
+            out[key] = w
+    return out
+
+
+def load_weights(model, path: str | Path, mismatch: str = "does not fit the network in " + META_NAME,
+                 frames: tuple[int, int] | None = None) -> None:
     """Copy ``path``'s ``policy.pth`` into ``model.policy``: tensors only (torch
-    ``weights_only``), nothing of the zip is unpickled."""
+    ``weights_only``), nothing of the zip is unpickled. ``frames = (f_zip, f_model)``:
+    the zip's network saw ``f_zip`` stacked observations, ``model`` sees ``f_model``
+    (:func:`widen_frames`)."""
     from stable_baselines3.common.save_util import load_from_zip_file
 
     try:
@@ -120,8 +140,11 @@ def load_weights(model, path: str | Path, mismatch: str = "does not fit the netw
         raise InputError(f"{path}: the weights are not plain tensors, refused ({msg[:160]})") from None
     if "policy" not in params:
         raise InputError(f"{path}: no policy.pth inside")
+    state = params["policy"]
+    if frames is not None and frames[0] != frames[1]:
+        state = widen_frames(state, model.policy.state_dict(), *frames)
     try:
-        model.policy.load_state_dict(params["policy"], strict=True)
+        model.policy.load_state_dict(state, strict=True)
     except (RuntimeError, TypeError, AttributeError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise InputError(f"{path}: policy.pth {mismatch} ({first[:160]})") from None

@@ -263,7 +263,7 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
     if init_model is not None:
         resume_state(model, init_model)
     elif warm_start is not None:
-        load_policy_weights(model, warm_start)
+        load_policy_weights(model, warm_start, int(cfg.get("frame_stack", 1)))
     start = int(model.num_timesteps)
     if start >= total:
         raise InputError(f"{run_dir}: already trained for {start} steps; give --total-timesteps above that "
@@ -449,13 +449,16 @@ def resume_state(model, path: str | Path) -> None:
     model.num_timesteps = steps
 
 
-def load_policy_weights(model, path: str | Path) -> None:
-    """Start ``model`` from the network of the seat-env policy zip ``path`` (tensors only)."""
+def load_policy_weights(model, path: str | Path, frame_stack: int = 1) -> None:
+    """Start ``model`` (whose policy sees ``frame_stack`` observations) from the
+    network of the seat-env policy zip ``path`` (tensors only); a policy of a
+    shorter frame stack starts the longer one as itself (``policy.widen_frames``)."""
     from seat_env._agents import agents_module
 
     policy = agents_module("policy")
-    policy.read_metadata(path)
-    policy.load_weights(model, path, mismatch="does not fit the training config's network")
+    meta = policy.read_metadata(path)
+    policy.load_weights(model, path, mismatch="does not fit the training config's network",
+                        frames=(int(meta.get("frame_stack", 1)), int(frame_stack)))
 
 
 def save_policy(model, path: Path, cfg: dict, vec, timesteps: int, seed: int, extra: dict | None = None) -> None:

@@ -98,3 +98,32 @@ def test_a_bad_hyperparameter_is_one_line_and_exponents_are_numbers(tmp_path, ca
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "learning rate" in err[0], err
     assert not (tmp_path / "run").exists()
+
+
+def test_a_longer_frame_stack_starts_as_the_warm_start_policy(tmp_path):
+    """best.zip (frame stack 1) starts a frame-stack-3 run as itself: its input
+    weights on the newest frame, zeros on the older ones (no learning here: lr 0)."""
+    import gymnasium as gym
+
+    from agents.policy import widen_frames
+
+    train("ppo", overrides=SHORT + ["frame_stack=3", "hyper.n_steps=64", "hyper.batch_size=64", "hyper.n_epochs=1",
+                                    "hyper.learning_rate=0.0"],
+          total_timesteps=128, n_envs=2, seed=3, logdir=str(tmp_path / "fs3"), progress=False,
+          warm_start="agents/pretrained/best.zip")
+    assert read_metadata(tmp_path / "fs3" / "final.zip")["frame_stack"] == 3
+    wide = PolicyAgent.load(tmp_path / "fs3" / "final.zip")
+    base = PolicyAgent.load("agents/pretrained/best.zip")
+    env = gym.make("SeatSuspension-v0", episode_s=3.0).unwrapped
+    obs, _ = env.reset(seed=7, options={"load_kg": 90.0, "rms_ms2": 1.91})
+    u_base, u_wide = [], []
+    for _ in range(300):  # the same observations to both (float32 sums may round differently)
+        u_base.append(float(base.act(obs)[0]))
+        u_wide.append(float(wide.act(obs)[0]))
+        obs, _, _, truncated, _ = env.step(np.float32([u_base[-1]]))
+        if truncated:
+            break
+    assert np.ptp(u_base) > 1.0  # the policy does act
+    assert np.max(np.abs(np.subtract(u_base, u_wide))) < 1e-5
+    with pytest.raises(InputError, match="cannot start"):
+        widen_frames({}, {}, 3, 1)
