@@ -9,6 +9,7 @@ zero at t = 0). It is finally scaled to the exact RMS acceleration asked for.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -119,6 +120,16 @@ def _plan(n: int, fs: float, lo: float, hi: float, ramp_s: float, with_motion: b
 
 #: Rows synthesised together: the temporaries of a block stay within a few MB.
 BLOCK_ROWS = 16
+_BUFFERS = threading.local()
+
+
+def _spectrum_buffer(rows: int, bins: int) -> np.ndarray:
+    """A zeroed complex (rows x bins) array, kept per thread and handed back
+    zeroed by its user: fresh pages for every block cost more than the FFT."""
+    buf = getattr(_BUFFERS, "spec", None)
+    if buf is None or buf.shape[1] != bins or buf.shape[0] < rows:
+        buf = _BUFFERS.spec = np.zeros((max(rows, BLOCK_ROWS), bins), dtype=complex)
+    return buf[:rows]
 
 
 def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPER_BAND_HZ,
@@ -157,7 +168,7 @@ def _synthesise(pl: _Plan, n: int, seeds, rms: np.ndarray, a_out: np.ndarray, v_
     for b, seed in enumerate(seeds):
         phases[b] = np.random.Generator(np.random.PCG64(seed)).random(L)  # = default_rng(seed)
     band_a = np.exp(2j * np.pi * phases)
-    spec = np.zeros((B, pl.n_fft // 2 + 1), dtype=complex)
+    spec = _spectrum_buffer(B, pl.n_fft // 2 + 1)  # zero outside the band
     spec[:, pl.i0:pl.i1] = band_a
     a = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
     motion = v_out is not None
@@ -166,6 +177,7 @@ def _synthesise(pl: _Plan, n: int, seeds, rms: np.ndarray, a_out: np.ndarray, v_
         q = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
         spec[:, pl.i0:pl.i1] = band_a / (1j * pl.w)
         v = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
+    spec[:, pl.i0:pl.i1] = 0.0
     if pl.m:
         m = pl.m
         re_im = np.concatenate([band_a.real, band_a.imag], axis=1)
@@ -177,7 +189,7 @@ def _synthesise(pl: _Plan, n: int, seeds, rms: np.ndarray, a_out: np.ndarray, v_
                 qv = re_im[b] @ pl.motion
                 q[b, :m] = pl.win * qv[:m]
                 v[b, :m] = pl.dwin * qv[:m] + pl.win * qv[m:]
-    scale = (rms / np.sqrt(np.mean(np.square(a), axis=-1)))[:, None]
+    scale = (rms / np.sqrt(np.mean(np.square(a, out=a_out), axis=-1)))[:, None]  # a_out as scratch
     np.multiply(a, scale, out=a_out)
     if motion:
         np.multiply(v, scale, out=v_out)
