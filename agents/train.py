@@ -28,6 +28,7 @@ import numpy as np
 
 from seat_env.atomic import check_target, write_json
 from seat_env.config import load_config, merge, parse_overrides
+from seat_env.randomize import flatten_spec
 from seat_env.errors import InputError
 
 ALGOS = ("ppo", "sac", "td3")
@@ -94,6 +95,9 @@ def load_train_config(algo: str, config: str | None = None, overrides: Sequence[
     over = parse_overrides(list(overrides or []))
     check_override_keys(over, algo, cfg)
     cfg = merge(cfg, over)
+    env = cfg.get("env")
+    if isinstance(env, dict) and isinstance(env.get("randomize"), dict):
+        env["randomize"] = flatten_spec(env["randomize"])  # as drawn: one key per parameter
     if cfg.get("algo", algo) != algo:
         raise InputError(f"config is for {cfg.get('algo')!r}, not {algo!r}")
     cfg["algo"] = algo

@@ -63,15 +63,24 @@ def _plant_fields() -> tuple[str, ...]:
     return tuple(f.name for f in fields(PlantParams))
 
 
-def _flatten(spec: Mapping[str, Any]) -> dict[str, Any]:
+def flatten_spec(spec: Mapping[str, Any]) -> dict[str, Any]:
+    """The spec with every nested ``{EFFECT: {param: ...}}`` as ``EFFECT.param`` keys.
+    A later entry of the same key overrides an earlier one (a ``--set`` over the
+    config's own entry); two ``{dist: ...}`` mappings merge, so that
+    ``--set env.randomize.mount_compliance.k_mount.high=1e5`` changes the bound only."""
     flat: dict[str, Any] = {}
+
+    def put(key: str, value: Any) -> None:
+        old = flat.get(key)
+        flat[key] = {**old, **value} if isinstance(old, Mapping) and isinstance(value, Mapping) else value
+
     for key, value in spec.items():
         key = str(key)
         if key in EFFECTS and isinstance(value, Mapping) and set(value) <= set(EFFECTS[key].keys()):
             for sub, v in value.items():
-                flat[f"{key}.{sub}"] = v
+                put(f"{key}.{sub}", v)
         else:
-            flat[key] = value
+            put(key, value)
     return flat
 
 
@@ -139,7 +148,7 @@ class Randomization:
     def __init__(self, spec: Mapping[str, Any] | None, base: PlantParams, effects: Mapping | None = None):
         if spec is not None and not isinstance(spec, Mapping):
             raise InputError(f"randomize must be a mapping of parameter to distribution, got {spec!r}")
-        self.draws = tuple(_parse_one(k, v) for k, v in _flatten(spec or {}).items())
+        self.draws = tuple(_parse_one(k, v) for k, v in flatten_spec(spec or {}).items())
         self.base = base
         self.effects = {k: dict(v or {}) for k, v in (effects or {}).items()}
         for d in self.draws:  # every value the spec can give must make a valid plant

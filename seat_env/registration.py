@@ -7,6 +7,9 @@ Version history of ``SeatSuspension``:
   seat-env 0.2: one RK4 step per 1 kHz sample (was two), contact crossings split,
   free play and compliant mounts at >= 2 kHz; TFE and s_tx move by < 1e-4 relative
   (``seat-env bench accuracy``), the interface is unchanged.
+  seat-env 0.2.1: the excitation's fade-in is one real matrix product (the same
+  signals to 4e-16 relative, so episodes are not bit-identical to 0.2.0's); the
+  plant's arithmetic is unchanged bit for bit.
 """
 
 ENV_ID = "SeatSuspension-v0"

@@ -75,3 +75,16 @@ def test_set_overrides_give_the_nested_form():
     over = parse_overrides(["env.randomize.control_delay.delay_s=[0.0, 0.08]", "env.randomize.x_stop=[0.9,1.4]"])
     r = Randomization(over["env"]["randomize"], load_params("paper"))
     assert r.keys() == ("control_delay.delay_s", "x_stop")
+
+
+def test_a_set_override_of_a_randomized_parameter_replaces_or_merges_the_configs_entry():
+    pytest.importorskip("stable_baselines3")
+    from agents.train import load_train_config
+
+    cfg = load_train_config("ppo", "ppo-robust", ["env.randomize.control_delay.delay_s=[0.0,0.02]",
+                                                  "env.randomize.mount_compliance.k_mount.high=1.0e5"])
+    spec = cfg["env"]["randomize"]
+    assert spec["control_delay.delay_s"] == [0.0, 0.02] and "control_delay" not in spec
+    assert spec["mount_compliance.k_mount"]["high"] == 1.0e5
+    assert spec["mount_compliance.k_mount"]["dist"] == "loguniform"
+    assert list(spec)[0] == "control_delay.delay_s"  # the draw order is the config's
