@@ -77,3 +77,24 @@ def test_model_card_has_the_robustness_table():
     text = "\n".join(robustness_section(res, "agents/pretrained/robust.zip"))
     assert "| nominal | +0.020 | +0.020 | +0.020 | +0.020 | 4/4 | +0.020 | meets |" in text
     assert "**fails**" in text and "met on 1 of 2 plants" in text
+
+
+ROBUST = ROOT / "agents" / "pretrained" / "robust.zip"
+
+
+@pytest.mark.skipif(not ROBUST.exists(), reason="no shipped robust policy in this checkout")
+def test_the_robust_policy_is_randomised_and_beats_the_front_with_a_delay(paper):
+    """The README's table in small: with a 40 ms delay, at 90 kg and 1.36 m/s^2 below the front
+    recomputed on that plant (+0.031 over two 120 s seeds, +0.009 on this 30 s one)."""
+    pytest.importorskip("stable_baselines3")
+    from agents.policy import read_metadata
+    from seat_env.benchmark.robustness import run_robustness
+
+    meta = read_metadata(ROBUST)
+    assert {"control_delay.delay_s", "mount_compliance.k_mount", "human_body.body_mass_ratio"} <= \
+        set(meta["env"]["randomize"]) and meta["frame_stack"] == 1
+    plants = plants_from(paper, [], ["control_delay:delay_s=0.04"])[1:]
+    res = run_robustness(str(ROBUST), plants=plants, seeds=[31001], duration_s=30.0, loads=(90.0,),
+                         rms_values=(1.36,), progress=False)
+    (row,) = res["rows"]
+    assert row["plant"] == "control_delay delay_s=0.04" and row["margin"] > 0.0, row
