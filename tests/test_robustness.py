@@ -7,7 +7,6 @@ import pytest
 from seat_env.benchmark.controllers import run_controller_benchmark
 from seat_env.benchmark.robustness import default_plants, plants_from, verdict
 from seat_env.cli import main
-from seat_env.params import load_params
 from seat_env.plant.effects import EFFECTS
 
 from conftest import ROOT
