@@ -169,15 +169,17 @@ def _synthesise(pl: _Plan, n: int, seeds, rms: np.ndarray, a_out: np.ndarray, v_
         phases[b] = np.random.Generator(np.random.PCG64(seed)).random(L)  # = default_rng(seed)
     band_a = np.exp(2j * np.pi * phases)
     spec = _spectrum_buffer(B, pl.n_fft // 2 + 1)  # zero outside the band
-    spec[:, pl.i0:pl.i1] = band_a
-    a = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
     motion = v_out is not None
-    if motion:
-        spec[:, pl.i0:pl.i1] = -band_a / pl.w ** 2
-        q = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
-        spec[:, pl.i0:pl.i1] = band_a / (1j * pl.w)
-        v = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
-    spec[:, pl.i0:pl.i1] = 0.0
+    try:
+        spec[:, pl.i0:pl.i1] = band_a
+        a = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
+        if motion:
+            spec[:, pl.i0:pl.i1] = -band_a / pl.w ** 2
+            q = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
+            spec[:, pl.i0:pl.i1] = band_a / (1j * pl.w)
+            v = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
+    finally:
+        spec[:, pl.i0:pl.i1] = 0.0  # handed back zeroed, whatever happened
     if pl.m:
         m = pl.m
         re_im = np.concatenate([band_a.real, band_a.imag], axis=1)
