@@ -85,37 +85,49 @@ class _Plan:
     win: np.ndarray
     dwin: np.ndarray
     head: np.ndarray | None   # (2L x m): in-band (Re, Im) of a row -> its fade-in term
-    motion: np.ndarray | None  # (2L x 2m): -> the first m samples of q and of v
 
 
-@lru_cache(maxsize=4)
-def _plan(n: int, fs: float, lo: float, hi: float, ramp_s: float, with_motion: bool) -> _Plan:
+def _head_terms(pl_n_fft: int, i0: int, i1: int, m: int, w: np.ndarray):
     """The fade-in needs the displacement q and velocity v over its first ``m``
     samples only. Of an inverse real FFT whose spectrum ``B_k`` is zero outside the
     band, sample ``j`` is ``sum_k Re(B_k (2/n_fft) exp(2 pi i k j / n_fft))``; with
-    ``Q_k = -B_k / w_k^2`` and ``V_k = B_k / (i w_k)`` the fade-in's term
-    ``w'' q + 2 w' v`` is then one real matrix product on ``(Re B, Im B)``."""
+    ``Q_k = -B_k / w_k^2`` and ``V_k = B_k / (i w_k)``, ``Re(Q E)`` and ``Re(V E)``
+    are real products on ``(Re B, Im B)``: returns their matrices
+    ``(q_re, q_im, v_re, v_im)``, each (L x m)."""
+    theta = (2 * np.pi / pl_n_fft) * np.outer(np.arange(i0, i1), np.arange(m))
+    c, s = (2.0 / pl_n_fft) * np.cos(theta), (2.0 / pl_n_fft) * np.sin(theta)
+    iw, iw2 = (1.0 / w)[:, None], (1.0 / w ** 2)[:, None]
+    return -c * iw2, s * iw2, s * iw, c * iw
+
+
+@lru_cache(maxsize=4)
+def _plan(n: int, fs: float, lo: float, hi: float, ramp_s: float) -> _Plan:
+    """The plan; its ``head`` turns a row's in-band spectrum into the fade-in's term
+    ``w'' q + 2 w' v`` in one real matrix product (:func:`_head_terms`)."""
     n_fft = sp_fft.next_fast_len(n, real=True)  # synthesised on a fast FFT length, then cut to n
     f = np.fft.rfftfreq(n_fft, 1.0 / fs)
     i0, i1 = int(np.searchsorted(f, lo, "left")), int(np.searchsorted(f, hi, "right"))  # f[i0:i1] in band
     w = 2 * np.pi * f[i0:i1]
     m = min(n, int(np.ceil(ramp_s * fs))) if ramp_s > 0 else 0
     win, dwin, ddwin = _smoothstep(np.arange(m) / fs, ramp_s) if m else (np.zeros(0),) * 3
-    head = motion = None
+    head = None
     if m:
-        theta = (2 * np.pi / n_fft) * np.outer(np.arange(i0, i1), np.arange(m))
-        c, s = (2.0 / n_fft) * np.cos(theta), (2.0 / n_fft) * np.sin(theta)
-        del theta
-        iw, iw2 = (1.0 / w)[:, None], (1.0 / w ** 2)[:, None]
-        q_re, q_im = -c * iw2, s * iw2          # Re(Q E) = Re B * q_re + Im B * q_im
-        v_re, v_im = s * iw, c * iw             # Re(V E) = Re B * v_re + Im B * v_im
+        q_re, q_im, v_re, v_im = _head_terms(n_fft, i0, i1, m, w)
         head = np.vstack([q_re * ddwin + v_re * (2 * dwin), q_im * ddwin + v_im * (2 * dwin)])
-        if with_motion:
-            motion = np.vstack([np.hstack([q_re, v_re]), np.hstack([q_im, v_im])])
-    for arr in (w, win, dwin, head, motion):
+    for arr in (w, win, dwin, head):
         if arr is not None:
             arr.flags.writeable = False
-    return _Plan(n_fft, i0, i1, w, m, win, dwin, head, motion)
+    return _Plan(n_fft, i0, i1, w, m, win, dwin, head)
+
+
+@lru_cache(maxsize=4)
+def _motion_matrix(n: int, fs: float, lo: float, hi: float, ramp_s: float) -> np.ndarray:
+    """(2L x 2m): a row's in-band (Re, Im) -> the first ``m`` samples of q and of v."""
+    pl = _plan(n, fs, lo, hi, ramp_s)
+    q_re, q_im, v_re, v_im = _head_terms(pl.n_fft, pl.i0, pl.i1, pl.m, pl.w)
+    out = np.vstack([np.hstack([q_re, v_re]), np.hstack([q_im, v_im])])
+    out.flags.writeable = False
+    return out
 
 
 #: Rows synthesised together: the temporaries of a block stay within a few MB.
@@ -144,7 +156,9 @@ def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPE
     seeds = list(seeds)
     B = len(seeds)
     rms = np.broadcast_to(np.asarray(rms_ms2, dtype=float), (B,))
-    pl = _plan(n, float(fs), lo, hi, float(ramp_s), bool(with_motion))
+    key = (n, float(fs), lo, hi, float(ramp_s))
+    pl = _plan(*key)
+    motion = _motion_matrix(*key) if with_motion and pl.m else None
     if out is None:
         out = np.empty((B, n))
     elif not (isinstance(out, np.ndarray) and out.shape == (B, n) and out.dtype == np.float64
@@ -155,13 +169,15 @@ def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPE
     q = np.empty((B, n)) if with_motion else None
     for b0 in range(0, B, BLOCK_ROWS):
         rows = slice(b0, min(B, b0 + BLOCK_ROWS))
-        _synthesise(pl, n, seeds[rows], rms[rows], out[rows], None if v is None else v[rows],
+        _synthesise(pl, motion, n, seeds[rows], rms[rows], out[rows], None if v is None else v[rows],
                     None if q is None else q[rows])
     return (out, v, q) if with_motion else out
 
 
-def _synthesise(pl: _Plan, n: int, seeds, rms: np.ndarray, a_out: np.ndarray, v_out, q_out) -> None:
-    """One block of :func:`white_noise_batch` into ``a_out`` (and ``v_out``, ``q_out``)."""
+def _synthesise(pl: _Plan, motion_matrix, n: int, seeds, rms: np.ndarray, a_out: np.ndarray, v_out,
+                q_out) -> None:
+    """One block of :func:`white_noise_batch` into ``a_out`` (and ``v_out``, ``q_out``
+    with ``motion_matrix``, :func:`_motion_matrix`)."""
     B = len(seeds)
     L = pl.i1 - pl.i0
     phases = np.empty((B, L))
@@ -188,7 +204,7 @@ def _synthesise(pl: _Plan, n: int, seeds, rms: np.ndarray, a_out: np.ndarray, v_
             a_head[b] *= pl.win
             a_head[b] += re_im[b] @ pl.head
             if motion:
-                qv = re_im[b] @ pl.motion
+                qv = re_im[b] @ motion_matrix
                 q[b, :m] = pl.win * qv[:m]
                 v[b, :m] = pl.dwin * qv[:m] + pl.win * qv[m:]
     scale = (rms / np.sqrt(np.mean(np.square(a, out=a_out), axis=-1)))[:, None]  # a_out as scratch

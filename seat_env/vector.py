@@ -79,7 +79,6 @@ class SeatSuspensionVectorEnv(VectorEnv):
         self._out = np.zeros((n, NO), dtype=np.float32)
         self._u = np.zeros(n)
         self._active = np.ones(n, dtype=bool)
-        self._all_active = True
         self._steps_left = np.zeros(n, dtype=np.int64)
         self._res = np.zeros((n, NRES))
         self._autoreset = np.zeros(n, dtype=bool)
@@ -155,13 +154,10 @@ class SeatSuspensionVectorEnv(VectorEnv):
                 raise ValueError(f"SeatSuspension-v0 vector step: action of env {int(np.argmax(bad))} is NaN")
         mode = self.metadata["autoreset_mode"]
         next_step = mode is AutoresetMode.NEXT_STEP
-        resetting = self._autoreset.any() if next_step else False
+        resetting = next_step and bool(self._autoreset.any())
         if resetting:
             reset_rows = np.flatnonzero(self._autoreset)
-            np.logical_not(self._autoreset, out=self._active)
-        elif not self._all_active:
-            self._active[:] = True
-        self._all_active = not resetting
+        np.logical_not(self._autoreset, out=self._active)
         self._u[:] = u
         self._step_kernel(self._W, self._a_base, self._out, self._u, self._active, self._res)
         res = self._res.T.copy()  # one fresh array; the returned columns are its rows
