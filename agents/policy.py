@@ -142,7 +142,10 @@ def load_weights(model, path: str | Path, mismatch: str = "does not fit the netw
         raise InputError(f"{path}: no policy.pth inside")
     state = params["policy"]
     if frames is not None and frames[0] != frames[1]:
-        state = widen_frames(state, model.policy.state_dict(), *frames)
+        try:
+            state = widen_frames(state, model.policy.state_dict(), *frames)
+        except InputError as exc:
+            raise InputError(f"{path}: {exc}") from None
     try:
         model.policy.load_state_dict(state, strict=True)
     except (RuntimeError, TypeError, AttributeError) as exc:
