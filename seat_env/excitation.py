@@ -9,11 +9,13 @@ zero at t = 0). It is finally scaled to the exact RMS acceleration asked for.
 
 from __future__ import annotations
 
+import math
 import threading
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from numba import njit, prange
 from scipy import fft as sp_fft
 
 from .errors import InputError
@@ -130,6 +132,82 @@ def _motion_matrix(n: int, fs: float, lo: float, hi: float, ramp_s: float) -> np
     return out
 
 
+#: Columns of :func:`_row_products` computed together (a tile of rows x columns in L1).
+_TILE = 128
+
+
+@njit(cache=True, parallel=True)
+def _row_products(X, M, out):
+    """``out[b] = X[b] @ M`` summed over ``k`` in ascending order, each row on its
+    own: the same bits for a row in any batch and on any machine (no BLAS, whose
+    summation order varies with the shapes and whose threads spin on after a call,
+    taking a core from the vector env's kernel for ~0.1 s). Four rows at a time
+    share each load of ``M``; tiles of columns run in parallel."""
+    B, K = X.shape
+    C = M.shape[1]
+    for t in prange((C + _TILE - 1) // _TILE):
+        j0 = t * _TILE
+        n = min(C, j0 + _TILE) - j0
+        acc = np.empty((4, _TILE))
+        for b0 in range(0, B, 4):
+            nb = min(4, B - b0)
+            acc[:] = 0.0
+            a0, a1, a2, a3 = acc[0], acc[1], acc[2], acc[3]
+            for k in range(K):
+                x0 = X[b0, k]
+                x1 = X[b0 + 1, k] if nb > 1 else 0.0
+                x2 = X[b0 + 2, k] if nb > 2 else 0.0
+                x3 = X[b0 + 3, k] if nb > 3 else 0.0
+                mk = M[k, j0:j0 + n]
+                for j in range(n):
+                    m_kj = mk[j]
+                    a0[j] += x0 * m_kj
+                    a1[j] += x1 * m_kj
+                    a2[j] += x2 * m_kj
+                    a3[j] += x3 * m_kj
+            for r in range(nb):
+                out[b0 + r, j0:j0 + n] = acc[r, :n]
+
+
+@njit(cache=True, inline="always")
+def _sum_sq(x, s):
+    """``s`` (four partial sums) plus the squares of ``x``, element ``j`` into
+    ``s[j % 4]``, then the tail into ``s[0]``."""
+    s0, s1, s2, s3 = s
+    n4 = x.shape[0] - x.shape[0] % 4
+    for j in range(0, n4, 4):
+        s0 += x[j] * x[j]
+        s1 += x[j + 1] * x[j + 1]
+        s2 += x[j + 2] * x[j + 2]
+        s3 += x[j + 3] * x[j + 3]
+    for j in range(n4, x.shape[0]):
+        s0 += x[j] * x[j]
+    return s0, s1, s2, s3
+
+
+@njit(cache=True, parallel=True)
+def _fade_in_and_scale(a, head, win, rms, out, scale):
+    """Row ``b`` of ``out``: ``a[b]`` faded in (``a * win + head`` over the first
+    ``m = head.shape[1]`` samples), scaled to the RMS ``rms[b]``; ``scale[b]`` gets
+    the factor. The sum of squares runs in partial sums in a fixed order: the same
+    bits for a row in any batch."""
+    B, n = out.shape
+    m = head.shape[1]
+    for b in prange(B):
+        h = head[b]
+        ab = a[b]
+        for j in range(m):
+            h[j] = ab[j] * win[j] + h[j]
+        s0, s1, s2, s3 = _sum_sq(ab[m:n], _sum_sq(h, (0.0, 0.0, 0.0, 0.0)))
+        c = rms[b] / math.sqrt(((s0 + s1) + (s2 + s3)) / n)
+        scale[b] = c
+        ob = out[b]
+        for j in range(m):
+            ob[j] = h[j] * c
+        for j in range(m, n):
+            ob[j] = ab[j] * c
+
+
 #: Rows synthesised together: the temporaries of a block stay within a few MB.
 BLOCK_ROWS = 16
 _BUFFERS = threading.local()
@@ -196,22 +274,21 @@ def _synthesise(pl: _Plan, motion_matrix, n: int, seeds, rms: np.ndarray, a_out:
             v = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
     finally:
         spec[:, pl.i0:pl.i1] = 0.0  # handed back zeroed, whatever happened
-    if pl.m:
-        m = pl.m
+    m = pl.m
+    head = np.empty((B, m))
+    if m:
         re_im = np.concatenate([band_a.real, band_a.imag], axis=1)
-        a_head = a[:, :m]
-        for b in range(B):
-            a_head[b] *= pl.win
-            a_head[b] += re_im[b] @ pl.head
-            if motion:
-                qv = re_im[b] @ motion_matrix
-                q[b, :m] = pl.win * qv[:m]
-                v[b, :m] = pl.dwin * qv[:m] + pl.win * qv[m:]
-    scale = (rms / np.sqrt(np.mean(np.square(a, out=a_out), axis=-1)))[:, None]  # a_out as scratch
-    np.multiply(a, scale, out=a_out)
+        _row_products(re_im, pl.head, head)
+        if motion:
+            qv = np.empty((B, 2 * m))
+            _row_products(re_im, motion_matrix, qv)
+            q[:, :m] = pl.win * qv[:, :m]
+            v[:, :m] = pl.dwin * qv[:, :m] + pl.win * qv[:, m:]
+    scale = np.empty(B)
+    _fade_in_and_scale(a, head, pl.win, np.ascontiguousarray(rms, dtype=float), a_out, scale)
     if motion:
-        np.multiply(v, scale, out=v_out)
-        np.multiply(q, scale, out=q_out)
+        np.multiply(v, scale[:, None], out=v_out)
+        np.multiply(q, scale[:, None], out=q_out)
 
 
 def white_noise(rms_ms2: float, duration_s: float, fs: float = 1000.0, seed: int | None = 0,

@@ -43,6 +43,7 @@ R_U = K.NR
 NREC = K.NR + 1
 
 _HOT = dict(cache=True)  # strict IEEE, as the kernel (see plant/kernel.py)
+_INLINE = dict(cache=True, inline="always")
 
 
 def substeps(fs: float, internal_hz: float = INTERNAL_HZ) -> int:
@@ -70,7 +71,7 @@ def reset_observer(S, E, P, a_base0, obs):
     observe(S, E, a_base0, obs)
 
 
-@njit(**_HOT)
+@njit(**_INLINE)
 def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, stats, obs, rec):
     """Hold ``u_cmd`` over samples ``k0 .. k0+n`` of ``a_base``; statistics of the
     ``n`` new samples go to ``stats`` (sums of a_w^2, of the squared penetration
@@ -78,8 +79,9 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     voltage), the observation at their end to ``obs``.
     When ``rec`` has rows, rows ``k0+1 .. k0+n`` get the trajectory and rows
     ``k0 .. k0+n-1`` the command (held from each sample, as the data contract says)."""
-    k1, a_seat, f_mr = start(S, P, a_base[k0], u_cmd)
-    x_stop = P[P_X_STOP]
+    Pt = K.p_tuple(P)
+    k1, a_seat, f_mr = start(S, Pt, a_base[k0], u_cmd)
+    x_stop = Pt[P_X_STOP]
     sum_aw2 = 0.0
     contact = 0.0
     depth2 = 0.0
@@ -88,20 +90,21 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     x_min = np.inf
     recording = rec is not None and rec.shape[0] > 0
     y = load_y(S)
-    n_sub = K.plant_substeps(P, Ts, n_sub)
+    n_sub = K.plant_substeps(Pt, Ts, n_sub)
+    s0, s1, s2 = _sections(sos)
     # the sensors' and the Wd filter's states stay in registers over the step
     # (E is a view of the workspace that S lives in: stores to it would be reloaded)
     v_hp, v_raw = E[E_VABS], E[E_VABS_RAW]
     z0, z1, z2, z3, z4, z5 = E[E_WD], E[E_WD + 1], E[E_WD + 2], E[E_WD + 3], E[E_WD + 4], E[E_WD + 5]
     for j in range(n):
         k = k0 + j
-        y, k1, a_seat, f_mr = advance_sample(S, P, y, k1, a_base[k], a_base[k + 1], u_cmd, Ts, n_sub)
+        y, k1, a_seat, f_mr = advance_sample(S, Pt, y, k1, a_base[k], a_base[k + 1], u_cmd, Ts, n_sub)
         v_abs = y[1] + S[S_VS]
         v_hp = highpass_step(v_hp, v_abs, v_raw, pole)
         v_raw = v_abs
-        aw, z0, z1 = biquad(sos[0], a_seat, z0, z1)
-        aw, z2, z3 = biquad(sos[1], aw, z2, z3)
-        aw, z4, z5 = biquad(sos[2], aw, z4, z5)
+        aw, z0, z1 = biquad(s0, a_seat, z0, z1)
+        aw, z2, z3 = biquad(s1, aw, z2, z3)
+        aw, z4, z5 = biquad(s2, aw, z4, z5)
         sum_aw2 += aw * aw
         x = y[0]
         depth = abs(x) - x_stop
@@ -119,7 +122,7 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     store_y(S, y)
     E[E_VABS], E[E_VABS_RAW] = v_hp, v_raw
     E[E_WD], E[E_WD + 1], E[E_WD + 2], E[E_WD + 3], E[E_WD + 4], E[E_WD + 5] = z0, z1, z2, z3, z4, z5
-    u_applied = clip_u(u_cmd, P)
+    u_applied = clip_u(u_cmd, Pt)
     E[E_A_SEAT] = a_seat
     E[E_U_PREV] = u_applied
     stats[ST_SUM_AW2] = sum_aw2
@@ -131,6 +134,14 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     stats[ST_U] = u_applied
     stats[ST_SOFT2] = soft2
     observe(S, E, a_base[k0 + n], obs)
+
+
+@njit(**_INLINE)
+def _sections(sos):
+    """The three Wd sections of ``sos`` (3 x 6) as tuples (registers, as ``p_tuple``)."""
+    return ((sos[0, 0], sos[0, 1], sos[0, 2], sos[0, 3], sos[0, 4], sos[0, 5]),
+            (sos[1, 0], sos[1, 1], sos[1, 2], sos[1, 3], sos[1, 4], sos[1, 5]),
+            (sos[2, 0], sos[2, 1], sos[2, 2], sos[2, 3], sos[2, 4], sos[2, 5]))
 
 
 # ---- the env's workspace: every array of one plant's control step in one buffer,
@@ -159,19 +170,19 @@ def workspace_views(W: np.ndarray, state_len: int) -> dict[str, np.ndarray]:
             "obs_hi": W[..., W_HI:W_S], "S": W[..., W_S:W_S + state_len]}
 
 
-@njit(**_HOT)
+@njit(**_INLINE)
 def _views(W):
     return (W[W_P:W_SOS], W[W_SOS:W_E].reshape((3, 6)), W[W_E:W_ST], W[W_ST:W_OBS],
             W[W_OBS:W_HI], W[W_HI:W_S], W[W_S:])
 
 
-@njit(**_HOT)
+@njit(**_INLINE)
 def _export_obs(obs, hi, out):
     for q in range(NO):
         out[q] = min(hi[q], max(-hi[q], obs[q]))
 
 
-@njit(**_HOT)
+@njit(**_INLINE)
 def wd_reward(stats, wd_scale, stop_penalty, stroke_penalty):
     """:class:`seat_env.rewards.WdReward` of one step's ``stats``: ``(r, r_wd, r_stop)``."""
     n = stats[ST_N]
@@ -235,33 +246,73 @@ def env_reset(W, a_base, out, rec):
         rec[0, R_U] = 0.0
 
 
-#: Columns of the batched step's results (those of :func:`env_step_record`).
-RES_R, RES_R_WD, RES_R_STOP, RES_U, RES_CONTACT, RES_S_TX = range(6)
-NRES = 6
+#: Rows of the batched step's results: the reward's terms, the applied voltage, s_tx (mm).
+RES_R, RES_R_WD, RES_R_STOP, RES_U, RES_S_TX = range(5)
+NRES = 5
+#: Rows of the batched step's flags.
+FL_CLIPPED, FL_CONTACT, FL_TRUNCATED, FL_TERMINATED = range(4)
+NFL = 4
 
 
-@njit(**_HOT)
-def _step_row(W, a_base, out, u, res):
-    r, r_wd, r_stop, u_applied, contact, s_tx = env_step_record(W, a_base, out, u, None)
-    res[RES_R], res[RES_R_WD], res[RES_R_STOP] = r, r_wd, r_stop
-    res[RES_U], res[RES_CONTACT], res[RES_S_TX] = u_applied, 1.0 if contact else 0.0, s_tx
+@njit(**_INLINE)
+def _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b):
+    """Sub-env ``b`` of :func:`vector_step`; returns 1 if its episode ended."""
+    if pending[b]:
+        for q in range(NRES):
+            res[q, b] = 0.0
+        for q in range(NFL):
+            flags[q, b] = False
+        return 0
+    r, r_wd, r_stop, u_applied, contact, s_tx = env_step_record(W[b], a_base[b], out[b], u[b], None)
+    res[RES_R, b], res[RES_R_WD, b], res[RES_R_STOP, b] = r, r_wd, r_stop
+    res[RES_U, b], res[RES_S_TX, b] = u_applied, s_tx
+    steps_left[b] -= 1
+    ended = steps_left[b] <= 0
+    flags[FL_CLIPPED, b] = u_applied != u[b]
+    flags[FL_CONTACT, b] = contact
+    flags[FL_TRUNCATED, b] = ended
+    flags[FL_TERMINATED, b] = False
+    if next_step:
+        pending[b] = ended
+    return 1 if ended else 0
+
+
+@njit(**_INLINE)
+def _first_nan(u):
+    for b in range(u.shape[0]):
+        if math.isnan(u[b]):
+            return b
+    return -1
 
 
 @njit(cache=True, parallel=True)
-def env_step_batch(W, a_base, out, u, active, res):
-    """:func:`env_step` for every row ``b`` of ``W`` with ``active[b]``, in threads;
-    row ``b`` of ``res`` (N x NRES) gets its results."""
+def vector_step(W, a_base, out, u, pending, steps_left, next_step, res, flags):
+    """One step of every sub-env (rows of ``W``, ``a_base``, ``out``; voltages ``u``)
+    in threads, with the vector env's books: a sub-env whose reset is ``pending``
+    (NEXT_STEP autoreset) is not stepped and gets zeros; the others count down
+    ``steps_left`` and, with ``next_step``, become pending when it reaches zero.
+    Column ``b`` of ``res`` (NRES x N) and ``flags`` (NFL x N) gets sub-env ``b``'s
+    results. Returns ``(b, ends)``: the first sub-env whose voltage is NaN (then
+    nothing was stepped) or -1, and how many episodes ended."""
+    bad = _first_nan(u)
+    if bad >= 0:
+        return bad, 0
+    ends = 0
     for b in prange(W.shape[0]):
-        if active[b]:
-            _step_row(W[b], a_base[b], out[b], u[b], res[b])
+        ends += _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b)
+    return -1, ends
 
 
 @njit(**_HOT)
-def env_step_batch_serial(W, a_base, out, u, active, res):
-    """:func:`env_step_batch` on the calling thread (cheaper for small batches)."""
+def vector_step_serial(W, a_base, out, u, pending, steps_left, next_step, res, flags):
+    """:func:`vector_step` on the calling thread (cheaper for small batches)."""
+    bad = _first_nan(u)
+    if bad >= 0:
+        return bad, 0
+    ends = 0
     for b in range(W.shape[0]):
-        if active[b]:
-            _step_row(W[b], a_base[b], out[b], u[b], res[b])
+        ends += _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b)
+    return -1, ends
 
 
 @njit(**_HOT)

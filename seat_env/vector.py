@@ -9,7 +9,6 @@ same kernel, step for step. :class:`SB3VecEnv` adapts it to Stable-Baselines3.
 
 from __future__ import annotations
 
-import math
 from typing import Any, Sequence
 
 import numpy as np
@@ -24,9 +23,9 @@ from .memory import VECTOR_BYTES_PER_SAMPLE, check_memory
 from .plant import kernel as K
 from .rewards import WdReward
 from .sensors import NO
-from .simulate import (NRES, RES_CONTACT, RES_R, RES_R_STOP, RES_R_WD, RES_S_TX, RES_U, W_OBS, W_P, W_S,
-                       W_SOS, W_ST, W_WD_SCALE, env_reset, env_step_batch, env_step_batch_serial,
-                       workspace_size)
+from .simulate import (E_U_PREV, FL_CLIPPED, FL_CONTACT, FL_TERMINATED, FL_TRUNCATED, NFL, NRES, RES_R,
+                       RES_R_STOP, RES_R_WD, RES_S_TX, RES_U, W_E, W_OBS, W_P, W_S, W_SOS, W_ST, W_WD_SCALE,
+                       compiled_for, env_reset, vector_step, vector_step_serial, workspace_size)
 
 _NO_REC = np.zeros((0, K.NR + 1))
 #: From this many sub-envs on, a step runs in numba threads.
@@ -78,10 +77,9 @@ class SeatSuspensionVectorEnv(VectorEnv):
         self._a_base = np.zeros((n, t.n_samples))
         self._out = np.zeros((n, NO), dtype=np.float32)
         self._u = np.zeros(n)
-        self._active = np.ones(n, dtype=bool)
         self._steps_left = np.zeros(n, dtype=np.int64)
-        self._res = np.zeros((n, NRES))
         self._autoreset = np.zeros(n, dtype=bool)
+        self._any_autoreset = False
         self._rngs: list[np.random.Generator] = [seeding.np_random(None)[0] for _ in range(n)]
         self.load_kg = np.zeros(n)
         self.rms_ms2 = np.zeros(n)
@@ -93,9 +91,18 @@ class SeatSuspensionVectorEnv(VectorEnv):
         every.flags.writeable = False
         self._info_masks = {f"_{k}": every for k in
                             ("reward_wd", "reward_stop", "u_applied", "u_clipped", "stop_contact", "s_tx_mm")}
-        self._step_kernel = env_step_batch if self.num_envs >= PARALLEL_MIN_ENVS else env_step_batch_serial
         if max_episode_steps is not None:
             self._steps_per_episode = min(self._steps_per_episode, int(max_episode_steps))
+        self._next_step = mode is AutoresetMode.NEXT_STEP
+        kernel = vector_step if n >= PARALLEL_MIN_ENVS else vector_step_serial
+        self._step_kernel = compiled_for(kernel, *self._step_args(*self._new_results()))
+
+    def _new_results(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.empty((NRES, self.num_envs)), np.empty((NFL, self.num_envs), dtype=bool)
+
+    def _step_args(self, res: np.ndarray, flags: np.ndarray) -> tuple:
+        return (self._W, self._a_base, self._out, self._u, self._autoreset, self._steps_left, self._next_step,
+                res, flags)
 
     # ------------------------------------------------------------------ resets
     def _reset_rows(self, rows: np.ndarray, options: dict | None) -> None:
@@ -124,6 +131,7 @@ class SeatSuspensionVectorEnv(VectorEnv):
             self._wd_scale[i] = self._W[i, W_WD_SCALE] = t.wd_scale_for(self._a_base[i])
         self._steps_left[rows] = self._steps_per_episode
         self._autoreset[rows] = False
+        self._any_autoreset = bool(self._autoreset.any())
 
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
         options = dict(options or {})
@@ -143,58 +151,46 @@ class SeatSuspensionVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ steps
     def step(self, actions):
+        n = self.num_envs
         try:
-            u = np.asarray(actions, dtype=np.float64).reshape(self.num_envs)
+            self._u[:] = np.reshape(actions, n)
         except (TypeError, ValueError):
-            raise ValueError(f"SeatSuspension-v0 vector step: actions must be {self.num_envs} voltages in V "
-                             f"(shape ({self.num_envs}, 1)), got {np.shape(actions)}") from None
-        if math.isnan(u.sum()):  # one reduction; the search only when it is NaN (a NaN or +inf + -inf)
-            bad = np.isnan(u)
-            if bad.any():
-                raise ValueError(f"SeatSuspension-v0 vector step: action of env {int(np.argmax(bad))} is NaN")
-        mode = self.metadata["autoreset_mode"]
-        next_step = mode is AutoresetMode.NEXT_STEP
-        resetting = next_step and bool(self._autoreset.any())
-        if resetting:
-            reset_rows = np.flatnonzero(self._autoreset)
-        np.logical_not(self._autoreset, out=self._active)
-        self._u[:] = u
-        self._step_kernel(self._W, self._a_base, self._out, self._u, self._active, self._res)
-        res = self._res.T.copy()  # one fresh array; the returned columns are its rows
-        if self._wdr:
-            rewards, r_wd, r_stop = res[RES_R], res[RES_R_WD], res[RES_R_STOP]
-        else:
-            st = self._W[:, W_ST:W_OBS]
-            rwd = [self.template.reward_fn(row.tolist(), sc) for row, sc in zip(st, self._wd_scale)]
-            rewards, r_wd, r_stop = (np.array(c) for c in zip(*rwd))
-        if resetting:
-            self._steps_left -= self._active
-            truncated = (self._steps_left <= 0) & self._active
-        else:
-            self._steps_left -= 1
-            truncated = self._steps_left <= 0
+            raise ValueError(f"SeatSuspension-v0 vector step: actions must be {n} voltages in V "
+                             f"(shape ({n}, 1)), got {np.shape(actions)}") from None
+        reset_rows = np.flatnonzero(self._autoreset) if self._any_autoreset else None
+        res, flags = self._new_results()  # fresh arrays: the returned columns are their rows
+        bad, ends = self._step_kernel(*self._step_args(res, flags))
+        if bad >= 0:
+            raise ValueError(f"SeatSuspension-v0 vector step: action of env {bad} is NaN")
+        self._any_autoreset = self._next_step and ends > 0
+        rewards, truncated = res[RES_R], flags[FL_TRUNCATED]
         infos: dict[str, Any] = {
-            "reward_wd": r_wd, "reward_stop": r_stop, "u_applied": res[RES_U], "u_clipped": res[RES_U] != u,
-            "stop_contact": res[RES_CONTACT] > 0, "s_tx_mm": res[RES_S_TX], **self._info_masks}
-        if resetting:
+            "reward_wd": res[RES_R_WD], "reward_stop": res[RES_R_STOP], "u_applied": res[RES_U],
+            "u_clipped": flags[FL_CLIPPED], "stop_contact": flags[FL_CONTACT], "s_tx_mm": res[RES_S_TX],
+            **self._info_masks}
+        if not self._wdr:
+            self._custom_rewards(rewards, infos)
+        if reset_rows is not None:
             self._reset_rows(reset_rows, None)
-            rewards[reset_rows] = 0.0
-            for key in ("reward_wd", "reward_stop"):
-                infos[key][reset_rows] = 0.0
-            infos["stop_contact"][reset_rows] = False
-            infos["u_clipped"][reset_rows] = False
-            infos["s_tx_mm"][reset_rows] = 0.0
+            res[RES_U, reset_rows] = self._W[reset_rows, W_E + E_U_PREV]  # the voltage it now rests at
+            if not self._wdr:
+                for r in (rewards, infos["reward_wd"], infos["reward_stop"]):
+                    r[reset_rows] = 0.0
         obs = self._out.copy()
-        terminated = np.zeros(self.num_envs, dtype=bool)
-        if not next_step and truncated.any():
+        if ends and not self._next_step:
             rows = np.flatnonzero(truncated)
             infos["final_obs"] = obs.copy()
             infos["_final_obs"] = truncated.copy()
             self._reset_rows(rows, None)
             obs[rows] = self._out[rows]
-        elif next_step:
-            self._autoreset |= truncated
-        return obs, rewards, terminated, truncated, infos
+        return obs, rewards, flags[FL_TERMINATED], truncated, infos
+
+    def _custom_rewards(self, rewards: np.ndarray, infos: dict) -> None:
+        """The env's own reward function (not the default WdReward) on each sub-env's step books."""
+        st = self._W[:, W_ST:W_OBS]
+        rwd = [self.template.reward_fn(row.tolist(), sc) for row, sc in zip(st, self._wd_scale)]
+        for dst, col in zip((rewards, infos["reward_wd"], infos["reward_stop"]), zip(*rwd)):
+            dst[:] = col
 
     def close_extras(self, **kwargs):
         pass

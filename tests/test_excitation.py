@@ -66,3 +66,45 @@ def test_recorded_base_acceleration_from_a_run(tmp_path, paper):
     got = from_run(tmp_path / "rec.csv")
     assert got.fs == pytest.approx(500.0)
     np.testing.assert_allclose(got.a_base, ex.a_base, rtol=1e-8, atol=1e-9)
+
+
+def test_a_row_is_the_same_in_any_batch():
+    """The vector env draws its excitations in batches and the single env one at a
+    time: a row must not depend on its batch (size, position, block boundaries)."""
+    from seat_env.excitation import BLOCK_ROWS, white_noise_batch
+
+    n = BLOCK_ROWS + 7
+    rms = np.linspace(0.3, 2.0, n)
+    seeds = list(range(100, 100 + n))
+    batch = white_noise_batch(rms, 12.0, 1000.0, seeds)
+    a, v, q = white_noise_batch(rms[::-1][:5], 12.0, 1000.0, seeds[::-1][:5], with_motion=True)
+    assert np.array_equal(a, batch[::-1][:5])
+    for b in (0, BLOCK_ROWS - 1, BLOCK_ROWS, n - 1):
+        single = white_noise(rms[b], 12.0, 1000.0, seed=seeds[b])
+        assert np.array_equal(single.a_base, batch[b])
+        assert np.sqrt(np.mean(batch[b] ** 2)) == pytest.approx(rms[b], rel=1e-12)
+
+
+def test_the_fade_in_is_the_product_of_the_window_and_the_displacement():
+    """a = (w q)'' = w a_raw + 2 w' v_raw + w'' q_raw over the fade-in, checked
+    against the raw signals' own inverse FFTs (not the cached matrices)."""
+    from scipy import fft as sp_fft
+
+    from seat_env.excitation import _plan, _smoothstep
+
+    fs, dur, seed = 1000.0, 8.0, 9
+    ex = white_noise(1.0, dur, fs, seed=seed)
+    pl = _plan(int(dur * fs), fs, 0.5, 10.0, 1.0)
+    phases = np.random.default_rng(seed).random(pl.i1 - pl.i0)
+    band = np.exp(2j * np.pi * phases)
+    raw = []
+    for factor in (1.0, 1.0 / (1j * pl.w), -1.0 / pl.w ** 2):
+        spec = np.zeros(pl.n_fft // 2 + 1, dtype=complex)
+        spec[pl.i0:pl.i1] = band * factor
+        raw.append(sp_fft.irfft(spec, pl.n_fft)[:ex.a_base.size])
+    a_raw, v_raw, q_raw = raw
+    w, dw, ddw = _smoothstep(np.arange(pl.m) / fs, 1.0)
+    faded = np.concatenate([w * a_raw[:pl.m] + 2 * dw * v_raw[:pl.m] + ddw * q_raw[:pl.m], a_raw[pl.m:]])
+    scale = ex.a_base[-1] / faded[-1]
+    np.testing.assert_allclose(ex.a_base, scale * faded, rtol=0, atol=1e-12 * np.abs(ex.a_base).max())
+    np.testing.assert_allclose(ex.q_base[:pl.m], scale * w * q_raw[:pl.m], rtol=0, atol=1e-12 * np.abs(ex.q_base).max())

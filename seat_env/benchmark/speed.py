@@ -161,15 +161,16 @@ def vector_rates(window_s: float, sizes=(1, 16, 256, 1024), sync_sizes=(16, 64))
 
         bare()
         kernel = venv._step_kernel
-        Wk, Ak, Ok, Uk, Rk = venv._W.copy(), venv._a_base, venv._out.copy(), venv._u.copy(), venv._res.copy()
-        on = np.ones(n, dtype=bool)
+        Wk, Ak, Ok, Uk = venv._W.copy(), venv._a_base, venv._out.copy(), venv._u.copy()
+        no_reset, far = np.zeros(n, dtype=bool), np.full(n, 1 << 40, dtype=np.int64)
+        res, flags = venv._new_results()
         steps = venv._steps_per_episode
 
         def env_kernel(m=max(1, 2000 // n), n=n) -> int:
             for _ in range(m):
                 if Wk[0, W_K] >= (steps - 1) * venv.template.samples_per_step:
                     Wk[:, W_K] = 0.0
-                kernel(Wk, Ak, Ok, Uk, on, Rk)
+                kernel(Wk, Ak, Ok, Uk, no_reset, far, False, res, flags)
             return m * n
 
         env_kernel()

@@ -143,6 +143,20 @@ def substeps_for(P: np.ndarray, Ts: float, n_sub: int) -> int:
     return max(plant_substeps(row, float(Ts), int(n_sub)) for row in rows)
 
 
+@njit(**_INLINE)
+def p_tuple(P):
+    """The parameter vector as a tuple of scalars: the sample loops read it from
+    registers, not from ``P``, which may share its buffer with the state (the env's
+    workspace) and would be reloaded after every store to the state."""
+    return (P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9],
+            P[10], P[11], P[12], P[13], P[14], P[15], P[16], P[17], P[18], P[19],
+            P[20], P[21], P[22], P[23], P[24], P[25], P[26], P[27], P[28], P[29],
+            P[30], P[31], P[32], P[33], P[34], P[35], P[36], P[37], P[38], P[39])
+
+
+assert NP == 40, "p_tuple lists every entry of the parameter vector"
+
+
 def ring_length(delay_s: float, Ts: float) -> int:
     """Delay-line entries needed for a delay of ``delay_s`` at sample period ``Ts``."""
     return int(math.ceil(delay_s / Ts)) + 3 if delay_s > 0.0 else 1
@@ -413,12 +427,13 @@ def integrate(S, P, a_base, u, Ts, n_sub, rec):
     with per-sample held commands ``u``; ``rec`` (N x NR) receives a_seat, x, v,
     i, F_mr and v_abs at every sample time, row 0 being the current state."""
     N = a_base.shape[0]
-    k1, a_seat, f_mr = start(S, P, a_base[0], u[0])
+    Pt = p_tuple(P)
+    k1, a_seat, f_mr = start(S, Pt, a_base[0], u[0])
     y = load_y(S)
     _record(S, y, a_seat, f_mr, rec, 0)
-    n_sub = plant_substeps(P, Ts, n_sub)
+    n_sub = plant_substeps(Pt, Ts, n_sub)
     for k in range(N - 1):
-        y, k1, a_seat, f_mr = advance_sample(S, P, y, k1, a_base[k], a_base[k + 1], u[k], Ts, n_sub)
+        y, k1, a_seat, f_mr = advance_sample(S, Pt, y, k1, a_base[k], a_base[k + 1], u[k], Ts, n_sub)
         _record(S, y, a_seat, f_mr, rec, k + 1)
     store_y(S, y)
 
