@@ -208,6 +208,8 @@ def _fade_in_and_scale(a, head, win, rms, out, scale):
             ob[j] = ab[j] * c
 
 
+_2_POW_M53 = 1.0 / 9007199254740992.0
+
 #: Rows synthesised together: the temporaries of a block stay within a few MB.
 BLOCK_ROWS = 16
 _BUFFERS = threading.local()
@@ -258,9 +260,10 @@ def _synthesise(pl: _Plan, motion_matrix, n: int, seeds, rms: np.ndarray, a_out:
     with ``motion_matrix``, :func:`_motion_matrix`)."""
     B = len(seeds)
     L = pl.i1 - pl.i0
-    phases = np.empty((B, L))
+    raw = np.empty((B, L), dtype=np.uint64)
     for b, seed in enumerate(seeds):
-        phases[b] = np.random.Generator(np.random.PCG64(seed)).random(L)  # = default_rng(seed)
+        raw[b] = np.random.PCG64(seed).random_raw(L)
+    phases = (raw >> np.uint64(11)) * _2_POW_M53  # = default_rng(seed).random(L), without a Generator per row
     band_a = np.exp(2j * np.pi * phases)
     spec = _spectrum_buffer(B, pl.n_fft // 2 + 1)  # zero outside the band
     motion = v_out is not None

@@ -34,7 +34,11 @@ INTERNAL_HZ = 1000.0
 
 # ---- controller-side state E (sensors and the reward's Wd filter) ----
 E_VABS, E_VABS_RAW, E_U_PREV, E_A_SEAT, E_WD = 0, 1, 2, 3, 4
-NE = E_WD + 2 * 3
+#: the plant's derivative at the end of the last control step (its first RK4 stage
+#: in the next: only eq. 5 sees the new command) and whether it is set
+E_K1 = E_WD + 2 * 3
+E_K1_SET = E_K1 + K.NY
+NE = E_K1_SET + 1
 # ---- per-step statistics ----
 ST_SUM_AW2, ST_N, ST_CONTACT, ST_DEPTH2, ST_X_MAX, ST_X_MIN, ST_U, ST_SOFT2 = range(8)
 NST = 8
@@ -72,15 +76,28 @@ def reset_observer(S, E, P, a_base0, obs):
 
 
 @njit(**_INLINE)
+def _load_k1(E):
+    return (E[E_K1], E[E_K1 + 1], E[E_K1 + 2], E[E_K1 + 3], E[E_K1 + 4], E[E_K1 + 5], E[E_K1 + 6],
+            E[E_K1 + 7], E[E_K1 + 8])
+
+
+@njit(**_INLINE)
 def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, stats, obs, rec):
     """Hold ``u_cmd`` over samples ``k0 .. k0+n`` of ``a_base``; statistics of the
     ``n`` new samples go to ``stats`` (sums of a_w^2, of the squared penetration
     into the stops and beyond ``+-x_soft``, contact samples, x range, the applied
     voltage), the observation at their end to ``obs``.
     When ``rec`` has rows, rows ``k0+1 .. k0+n`` get the trajectory and rows
-    ``k0 .. k0+n-1`` the command (held from each sample, as the data contract says)."""
+    ``k0 .. k0+n-1`` the command (held from each sample, as the data contract says).
+    The first RK4 stage is the derivative the last step ended with (``E_K1``), so
+    that control steps integrate as one continuous run: a replay of the commands
+    gives the same trajectory bit for bit."""
     Pt = K.p_tuple(P)
-    k1, a_seat, f_mr = start(S, Pt, a_base[k0], u_cmd)
+    if E[E_K1_SET] > 0.0:
+        k1 = _load_k1(E)
+        a_seat, f_mr = E[E_A_SEAT], 0.0
+    else:
+        k1, a_seat, f_mr = start(S, Pt, a_base[k0], u_cmd)
     x_stop = Pt[P_X_STOP]
     sum_aw2 = 0.0
     contact = 0.0
@@ -122,6 +139,9 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     store_y(S, y)
     E[E_VABS], E[E_VABS_RAW] = v_hp, v_raw
     E[E_WD], E[E_WD + 1], E[E_WD + 2], E[E_WD + 3], E[E_WD + 4], E[E_WD + 5] = z0, z1, z2, z3, z4, z5
+    for q in range(K.NY):
+        E[E_K1 + q] = k1[q]
+    E[E_K1_SET] = 1.0
     u_applied = clip_u(u_cmd, Pt)
     E[E_A_SEAT] = a_seat
     E[E_U_PREV] = u_applied

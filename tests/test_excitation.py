@@ -108,3 +108,15 @@ def test_the_fade_in_is_the_product_of_the_window_and_the_displacement():
     scale = ex.a_base[-1] / faded[-1]
     np.testing.assert_allclose(ex.a_base, scale * faded, rtol=0, atol=1e-12 * np.abs(ex.a_base).max())
     np.testing.assert_allclose(ex.q_base[:pl.m], scale * w * q_raw[:pl.m], rtol=0, atol=1e-12 * np.abs(ex.q_base).max())
+
+
+def test_the_phases_are_those_of_default_rng():
+    """The synthesis draws its random phases from the raw PCG64 stream: the same
+    numbers as ``numpy.random.default_rng(seed).random``."""
+    from seat_env.excitation import _plan
+
+    pl = _plan(12000, 1000.0, 0.5, 10.0, 1.0)
+    L = pl.i1 - pl.i0
+    for seed in (0, 7, 2**40 + 3):
+        raw = np.random.PCG64(seed).random_raw(L)
+        assert np.array_equal((raw >> np.uint64(11)) * (1.0 / 2 ** 53), np.random.default_rng(seed).random(L))

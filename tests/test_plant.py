@@ -191,3 +191,24 @@ def test_bench_accuracy_covers_every_effect_parameter_at_both_ends(tmp_path, cap
     assert rates["free_play free_play_hold=1"] == 4000.0
     assert set(res["worst"]) == {"1 kHz, no plant rule", "default", "default, dt halved"}
     assert "worst" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("effects", [{}, {"delay_s": 0.013, "driver_tau_s": 0.004},
+                                     {"free_play_m": 0.002, "body_mass_ratio": 0.5}])
+def test_a_replay_of_a_closed_loop_run_is_the_run_bit_for_bit(paper, effects):
+    """Control steps integrate as one continuous run: replaying the commands of a
+    sky-hook run at 100 Hz (held over 10 samples, as the env does) through the
+    open-loop kernel gives the same trajectory, bit for bit."""
+    from dataclasses import replace
+
+    from seat_env.simulate import replay, simulate
+
+    params = replace(paper, **effects)
+    run = simulate(params, 70.0, white_noise(1.36, 6.0, FS, seed=8), Controller("skyhook"),
+                   Setup(fs=FS, control_hz=100.0))
+    again = replay(params, run)
+    assert np.ptp(run.u) > 0.5  # the command did move
+    for col in ("a_seat", "x_rel"):
+        assert np.array_equal(getattr(again, col), getattr(run, col)), col
+    for col in ("i", "f_damper", "v_abs"):
+        assert np.array_equal(again.extra[col], run.extra[col]), col
