@@ -10,6 +10,12 @@ Version history of ``SeatSuspension``:
   seat-env 0.2.1: the excitation's fade-in is one real matrix product (the same
   signals to 4e-16 relative, so episodes are not bit-identical to 0.2.0's); the
   plant's arithmetic is unchanged bit for bit.
+  seat-env 0.2.2: the fade-in's product and the RMS scaling in a fixed summation
+  order (no BLAS; the signals move by < 4e-15 of their peak), and each control step
+  starts from the derivative the last one ended with instead of re-evaluating it
+  (a replay of a closed-loop run now equals it bit for bit). Measured against
+  0.2.1: the rewards of a 30 s episode with 2 mm free play by <= 5e-10 relative,
+  the TFE of a 60 s sky-hook run by 3e-14. The interface is unchanged.
 """
 
 ENV_ID = "SeatSuspension-v0"
