@@ -10,12 +10,14 @@ zero at t = 0). It is finally scaled to the exact RMS acceleration asked for.
 from __future__ import annotations
 
 import math
+import os
+import queue
 import threading
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 from scipy import fft as sp_fft
 
 from .errors import InputError
@@ -136,16 +138,16 @@ def _motion_matrix(n: int, fs: float, lo: float, hi: float, ramp_s: float) -> np
 _TILE = 128
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True)
 def _row_products(X, M, out):
     """``out[b] = X[b] @ M`` summed over ``k`` in ascending order, each row on its
     own: the same bits for a row in any batch and on any machine (no BLAS, whose
     summation order varies with the shapes and whose threads spin on after a call,
     taking a core from the vector env's kernel for ~0.1 s). Four rows at a time
-    share each load of ``M``; tiles of columns run in parallel."""
+    share each load of ``M``, over tiles of columns that stay in the L1 cache."""
     B, K = X.shape
     C = M.shape[1]
-    for t in prange((C + _TILE - 1) // _TILE):
+    for t in range((C + _TILE - 1) // _TILE):
         j0 = t * _TILE
         n = min(C, j0 + _TILE) - j0
         acc = np.empty((4, _TILE))
@@ -185,7 +187,7 @@ def _sum_sq(x, s):
     return s0, s1, s2, s3
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True)
 def _fade_in_and_scale(a, head, win, rms, out, scale):
     """Row ``b`` of ``out``: ``a[b]`` faded in (``a * win + head`` over the first
     ``m = head.shape[1]`` samples), scaled to the RMS ``rms[b]``; ``scale[b]`` gets
@@ -193,7 +195,7 @@ def _fade_in_and_scale(a, head, win, rms, out, scale):
     bits for a row in any batch."""
     B, n = out.shape
     m = head.shape[1]
-    for b in prange(B):
+    for b in range(B):
         h = head[b]
         ab = a[b]
         for j in range(m):
@@ -212,16 +214,26 @@ _2_POW_M53 = 1.0 / 9007199254740992.0
 
 #: Rows synthesised together: the temporaries of a block stay within a few MB.
 BLOCK_ROWS = 16
-_BUFFERS = threading.local()
+#: Threads that synthesise the blocks of a batch (each block on one thread).
+SYNTH_THREADS = max(1, min(4, os.cpu_count() or 1))
+_FREE_SPECTRA: queue.SimpleQueue = queue.SimpleQueue()
 
 
-def _spectrum_buffer(rows: int, bins: int) -> np.ndarray:
-    """A zeroed complex (rows x bins) array, kept per thread and handed back
-    zeroed by its user: fresh pages for every block cost more than the FFT."""
-    buf = getattr(_BUFFERS, "spec", None)
-    if buf is None or buf.shape[1] != bins or buf.shape[0] < rows:
-        buf = _BUFFERS.spec = np.zeros((max(rows, BLOCK_ROWS), bins), dtype=complex)
-    return buf[:rows]
+def _take_spectrum(bins: int) -> np.ndarray:
+    """A zeroed complex (BLOCK_ROWS x bins) array, to be handed back zeroed with
+    :func:`_give_back`: fresh pages for every block cost more than the FFT."""
+    while True:
+        try:
+            buf = _FREE_SPECTRA.get_nowait()
+        except queue.Empty:
+            return np.zeros((BLOCK_ROWS, bins), dtype=complex)
+        if buf.shape == (BLOCK_ROWS, bins):
+            return buf
+
+
+def _give_back(buf: np.ndarray) -> None:
+    if _FREE_SPECTRA.qsize() < 2 * SYNTH_THREADS:
+        _FREE_SPECTRA.put(buf)
 
 
 def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPER_BAND_HZ,
@@ -247,17 +259,51 @@ def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPE
                          f"({B}, {n})")
     v = np.empty((B, n)) if with_motion else None
     q = np.empty((B, n)) if with_motion else None
-    for b0 in range(0, B, BLOCK_ROWS):
-        rows = slice(b0, min(B, b0 + BLOCK_ROWS))
-        _synthesise(pl, motion, n, seeds[rows], rms[rows], out[rows], None if v is None else v[rows],
-                    None if q is None else q[rows])
+    blocks = [slice(b0, min(B, b0 + BLOCK_ROWS)) for b0 in range(0, B, BLOCK_ROWS)]
+
+    def synthesise(mine, fft_workers):
+        spec = _take_spectrum(pl.n_fft // 2 + 1)
+        try:
+            for rows in mine:
+                _synthesise(pl, motion, n, seeds[rows], rms[rows], out[rows], None if v is None else v[rows],
+                            None if q is None else q[rows], spec, fft_workers)
+        finally:
+            _give_back(spec)
+
+    threads = min(SYNTH_THREADS, len(blocks))
+    if threads == 1:
+        synthesise(blocks, -1)
+    else:
+        _in_threads(synthesise, [(blocks[t::threads], 1) for t in range(threads)])
     return (out, v, q) if with_motion else out
 
 
+def _in_threads(fn, arg_lists) -> None:
+    """``fn(*args)`` for each of ``arg_lists``, each in its own thread (started per
+    call: a process forked later has none to lose); the first error is raised."""
+    errors: list[BaseException] = []
+
+    def run(args):
+        try:
+            fn(*args)
+        except BaseException as exc:  # noqa: BLE001 (re-raised in the caller's thread)
+            errors.append(exc)
+
+    workers = [threading.Thread(target=run, args=(args,), daemon=True) for args in arg_lists[1:]]
+    for w in workers:
+        w.start()
+    run(arg_lists[0])
+    for w in workers:
+        w.join()
+    if errors:
+        raise errors[0]
+
+
 def _synthesise(pl: _Plan, motion_matrix, n: int, seeds, rms: np.ndarray, a_out: np.ndarray, v_out,
-                q_out) -> None:
+                q_out, spec_buffer: np.ndarray, fft_workers: int) -> None:
     """One block of :func:`white_noise_batch` into ``a_out`` (and ``v_out``, ``q_out``
-    with ``motion_matrix``, :func:`_motion_matrix`)."""
+    with ``motion_matrix``, :func:`_motion_matrix`), on the zeroed ``spec_buffer``
+    (handed back zeroed) and ``fft_workers`` FFT threads."""
     B = len(seeds)
     L = pl.i1 - pl.i0
     raw = np.empty((B, L), dtype=np.uint64)
@@ -265,16 +311,16 @@ def _synthesise(pl: _Plan, motion_matrix, n: int, seeds, rms: np.ndarray, a_out:
         raw[b] = np.random.PCG64(seed).random_raw(L)
     phases = (raw >> np.uint64(11)) * _2_POW_M53  # = default_rng(seed).random(L), without a Generator per row
     band_a = np.exp(2j * np.pi * phases)
-    spec = _spectrum_buffer(B, pl.n_fft // 2 + 1)  # zero outside the band
+    spec = spec_buffer[:B]  # zero outside the band
     motion = v_out is not None
     try:
         spec[:, pl.i0:pl.i1] = band_a
-        a = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
+        a = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=fft_workers)[:, :n]
         if motion:
             spec[:, pl.i0:pl.i1] = -band_a / pl.w ** 2
-            q = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
+            q = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=fft_workers)[:, :n]
             spec[:, pl.i0:pl.i1] = band_a / (1j * pl.w)
-            v = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=-1)[:, :n]
+            v = sp_fft.irfft(spec, pl.n_fft, axis=-1, workers=fft_workers)[:, :n]
     finally:
         spec[:, pl.i0:pl.i1] = 0.0  # handed back zeroed, whatever happened
     m = pl.m

@@ -120,3 +120,18 @@ def test_the_phases_are_those_of_default_rng():
     for seed in (0, 7, 2**40 + 3):
         raw = np.random.PCG64(seed).random_raw(L)
         assert np.array_equal((raw >> np.uint64(11)) * (1.0 / 2 ** 53), np.random.default_rng(seed).random(L))
+
+
+def test_an_error_in_a_synthesis_thread_reaches_the_caller():
+    from seat_env.excitation import _in_threads
+
+    done = []
+
+    def work(k):
+        if k == 1:
+            raise InputError("block 1 failed")
+        done.append(k)
+
+    with pytest.raises(InputError, match="block 1 failed"):
+        _in_threads(work, [(0,), (1,), (2,)])
+    assert sorted(done) == [0, 2]
