@@ -147,19 +147,16 @@ def _row_products(X, M, out):
     share each load of ``M``, over tiles of columns that stay in the L1 cache."""
     B, K = X.shape
     C = M.shape[1]
+    B4 = B - B % 4
+    acc = np.empty((4, _TILE))
+    a0, a1, a2, a3 = acc[0], acc[1], acc[2], acc[3]
     for t in range((C + _TILE - 1) // _TILE):
         j0 = t * _TILE
         n = min(C, j0 + _TILE) - j0
-        acc = np.empty((4, _TILE))
-        for b0 in range(0, B, 4):
-            nb = min(4, B - b0)
+        for b0 in range(0, B4, 4):
             acc[:] = 0.0
-            a0, a1, a2, a3 = acc[0], acc[1], acc[2], acc[3]
             for k in range(K):
-                x0 = X[b0, k]
-                x1 = X[b0 + 1, k] if nb > 1 else 0.0
-                x2 = X[b0 + 2, k] if nb > 2 else 0.0
-                x3 = X[b0 + 3, k] if nb > 3 else 0.0
+                x0, x1, x2, x3 = X[b0, k], X[b0 + 1, k], X[b0 + 2, k], X[b0 + 3, k]
                 mk = M[k, j0:j0 + n]
                 for j in range(n):
                     m_kj = mk[j]
@@ -167,8 +164,16 @@ def _row_products(X, M, out):
                     a1[j] += x1 * m_kj
                     a2[j] += x2 * m_kj
                     a3[j] += x3 * m_kj
-            for r in range(nb):
+            for r in range(4):
                 out[b0 + r, j0:j0 + n] = acc[r, :n]
+        for b in range(B4, B):
+            a0[:] = 0.0
+            for k in range(K):
+                x0 = X[b, k]
+                mk = M[k, j0:j0 + n]
+                for j in range(n):
+                    a0[j] += x0 * mk[j]
+            out[b, j0:j0 + n] = a0[:n]
 
 
 @njit(cache=True, inline="always")
