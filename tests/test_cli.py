@@ -107,6 +107,7 @@ def test_bench_speed_quick(tmp_path):
     assert all(isinstance(g["met"], bool) and g["value"] > 0 for g in data["goals"].values())
     for n, v in data["vector"]["native"].items():
         assert 0 < v["fraction_of_env_kernel"] and v["env_kernel_steps_per_s"] > 0
+        assert 0 < v["fraction_of_bare_min"] <= v["fraction_of_bare"] <= v["fraction_of_bare_max"]
 
 
 def test_calibrate_runs_and_writes_a_preset(tmp_path):

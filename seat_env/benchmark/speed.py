@@ -123,9 +123,17 @@ def first_step_time() -> dict:
             "torch_imported_after_first_step": bool(int(torch_after))}
 
 
-def vector_rates(window_s: float, sizes=(1, 16, 256, 1024), sync_sizes=(16, 64)) -> dict:
+#: The vector env's size that the speed goal is set at, and the goal (plant steps
+#: over the bare batched RK4 kernel's).
+GOAL_N, GOAL_FRACTION = 256, 0.70
+
+
+def vector_rates(window_s: float, sizes=(1, 16, 256, 1024), sync_sizes=(16, 64), goal_rounds: int = 7) -> dict:
     """Env-steps/s of the native vector env at several N, against the bare batched
-    kernel (RK4 plant steps/s on the same threads) and Gymnasium's SyncVectorEnv."""
+    kernel (RK4 plant steps/s on the same threads) and Gymnasium's SyncVectorEnv.
+    The fraction of the bare kernel is the median of per-round ratios (``goal_rounds``
+    rounds at ``GOAL_N``, three elsewhere); each window holds whole episodes' resets
+    in proportion (an episode at N = 256 takes ~0.5 s)."""
     import gymnasium as gym
 
     import seat_env  # noqa: F401
@@ -175,15 +183,19 @@ def vector_rates(window_s: float, sizes=(1, 16, 256, 1024), sync_sizes=(16, 64))
 
         env_kernel()
         env_r, bare_r, kern_r = [], [], []
-        for _ in range(3):
+        for _ in range(goal_rounds if n == GOAL_N else 3):
             env_r.append(_rate(run, window_s))
             bare_r.append(_rate(bare, window_s))
             kern_r.append(_rate(env_kernel, window_s))
+        # each round's ratio pairs windows next to each other in time: the host's drift cancels
+        fractions = [e * rk4_per_step / b for e, b in zip(env_r, bare_r)]
         e, b, kk = statistics.median(env_r), statistics.median(bare_r), statistics.median(kern_r)
         out["native"][n] = {"env_steps_per_s": e, "rk4_per_env_step": rk4_per_step,
                             "plant_steps_per_s": e * rk4_per_step, "bare_batched_plant_steps_per_s": b,
-                            "fraction_of_bare": e * rk4_per_step / b,
-                            "env_kernel_steps_per_s": kk, "fraction_of_env_kernel": e / kk}
+                            "fraction_of_bare": statistics.median(fractions), "fraction_of_bare_min": min(fractions),
+                            "fraction_of_bare_max": max(fractions), "rounds": len(fractions),
+                            "env_kernel_steps_per_s": kk,
+                            "fraction_of_env_kernel": statistics.median(a / c for a, c in zip(env_r, kern_r))}
     for n in sync_sizes:
         sync = gym.make_vec("SeatSuspension-v0", num_envs=n, vectorization_mode="sync")
         sync.reset(seed=0)
@@ -216,8 +228,9 @@ def goals(r: dict) -> dict:
            "env_step_make_vs_pendulum": (r["env_step"]["make"]["ratio"], ">=", 2.5),
            "replay_60s_1khz_ms": (r["replay_60s_1khz"]["median_ms"], "<", 10.0),
            "import_first_step_s": (r["first_step"]["import_first_step_s"], "<", 3.0)}
-    if 256 in r["vector"]["native"]:
-        out["vector_n256_fraction_of_bare"] = (r["vector"]["native"][256]["fraction_of_bare"], ">=", 0.70)
+    if GOAL_N in r["vector"]["native"]:
+        out[f"vector_n{GOAL_N}_fraction_of_bare"] = (r["vector"]["native"][GOAL_N]["fraction_of_bare"], ">=",
+                                                     GOAL_FRACTION)
     return {k: {"value": v, "goal": f"{op} {b:g}", "met": bool(v >= b if op == ">=" else v < b)}
             for k, (v, op, b) in out.items()}
 
@@ -244,7 +257,9 @@ def format_speed(r: dict) -> str:
     for n, e in v["native"].items():
         lines.append(f"vector env N={n:>4}: {e['env_steps_per_s']:>12,.0f} env-steps/s = "
                      f"{e['plant_steps_per_s']:>13,.0f} RK4 plant steps/s, {100 * e['fraction_of_bare']:.0f} % of the "
-                     f"bare batched RK4 ({e['bare_batched_plant_steps_per_s']:,.0f}/s; goal at N=256 >= 70 %), "
+                     f"bare batched RK4 ({e['bare_batched_plant_steps_per_s']:,.0f}/s; median of {e['rounds']} rounds, "
+                     f"{100 * e['fraction_of_bare_min']:.0f}-{100 * e['fraction_of_bare_max']:.0f} %; goal at "
+                     f"N={GOAL_N} >= {100 * GOAL_FRACTION:.0f} %), "
                      f"{100 * e['fraction_of_env_kernel']:.0f} % of its own batched step kernel without Python "
                      f"({e['env_kernel_steps_per_s']:,.0f} env-steps/s)")
     best = max(v["native"].values(), key=lambda e: e["env_steps_per_s"])["env_steps_per_s"]
