@@ -16,6 +16,8 @@ from typing import Any, Sequence
 import numba
 import numpy as np
 from numba import njit, prange
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 from . import metrics
 from .control import law_u, law_vector
@@ -218,6 +220,7 @@ def env_step_record(W, a_base, out, u, rec):
     and, if ``rec`` is an array with rows (not None), the trajectory of the step's samples. Returns the
     default reward's terms and the step's books: ``(r, r_wd, r_stop, u_applied,
     stop_contact, s_tx_mm)``, s_tx over the episode so far."""
+    W, a_base, out = _borrowed(W), _borrowed(a_base), _borrowed(out)
     P, sos, E, stats, obs, hi, S = _views(W)
     k0 = int(W[W_K])
     n = int(W[W_SPC])
@@ -235,6 +238,27 @@ def env_step_record(W, a_base, out, u, rec):
 def env_step(W, a_base, out, u):
     """:func:`env_step_record` without a trajectory."""
     return env_step_record(W, a_base, out, u, None)
+
+
+@intrinsic
+def _borrowed(typingctx, arr):
+    """``arr`` without its memory's reference count: views taken of it cost no
+    atomic increments and decrements (a third of a 10-sample env step, and a cache
+    line that two threads fought over). Only for arrays that outlive every use of
+    the result: the caller's own arguments, within the call."""
+    if not isinstance(arr, types.Array):
+        return None
+
+    def codegen(context, builder, sig, args):
+        src = context.make_array(sig.args[0])(context, builder, args[0])
+        dst = context.make_array(sig.return_type)(context, builder)
+        for field in ("nitems", "itemsize", "data", "shape", "strides"):
+            setattr(dst, field, getattr(src, field))
+        dst.meminfo = cgutils.get_null_value(dst.meminfo.type)
+        dst.parent = cgutils.get_null_value(dst.parent.type)
+        return dst._getvalue()
+
+    return arr(arr), codegen
 
 
 def compiled_for(dispatcher, *args):
@@ -317,6 +341,7 @@ def vector_step(W, a_base, out, u, pending, steps_left, next_step, res, flags):
     bad = _first_nan(u)
     if bad >= 0:
         return bad, 0
+    W, a_base, out = _borrowed(W), _borrowed(a_base), _borrowed(out)
     ends = 0
     for b in prange(W.shape[0]):
         ends += _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b)
@@ -329,6 +354,7 @@ def vector_step_serial(W, a_base, out, u, pending, steps_left, next_step, res, f
     bad = _first_nan(u)
     if bad >= 0:
         return bad, 0
+    W, a_base, out = _borrowed(W), _borrowed(a_base), _borrowed(out)
     ends = 0
     for b in range(W.shape[0]):
         ends += _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b)
