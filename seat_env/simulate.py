@@ -243,7 +243,7 @@ def env_step(W, a_base, out, u):
 @intrinsic
 def _borrowed(typingctx, arr):
     """``arr`` without its memory's reference count: views taken of it cost no
-    atomic increments and decrements (a third of a 10-sample env step, and a cache
+    atomic increments and decrements (a quarter of a 10-sample env step, and a cache
     line that two threads fought over). Only for arrays that outlive every use of
     the result: the caller's own arguments, within the call."""
     if not isinstance(arr, types.Array):
