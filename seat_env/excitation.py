@@ -144,10 +144,12 @@ def _row_products(X, M, out):
     own: the same bits for a row in any batch and on any machine (no BLAS, whose
     summation order varies with the shapes and whose threads spin on after a call,
     taking a core from the vector env's kernel for ~0.1 s). Four rows at a time
-    share each load of ``M``, over tiles of columns that stay in the L1 cache."""
+    share each load of ``M``, four ``k`` at a time each load and store of the sums,
+    over tiles of columns that stay in the L1 cache."""
     B, K = X.shape
     C = M.shape[1]
     B4 = B - B % 4
+    K4 = K - K % 4
     acc = np.empty((4, _TILE))
     a0, a1, a2, a3 = acc[0], acc[1], acc[2], acc[3]
     for t in range((C + _TILE - 1) // _TILE):
@@ -155,21 +157,39 @@ def _row_products(X, M, out):
         n = min(C, j0 + _TILE) - j0
         for b0 in range(0, B4, 4):
             acc[:] = 0.0
-            for k in range(K):
-                x0, x1, x2, x3 = X[b0, k], X[b0 + 1, k], X[b0 + 2, k], X[b0 + 3, k]
-                mk = M[k, j0:j0 + n]
+            X0, X1, X2, X3 = X[b0], X[b0 + 1], X[b0 + 2], X[b0 + 3]
+            for k in range(0, K4, 4):
+                m0, m1, m2, m3 = M[k, j0:j0 + n], M[k + 1, j0:j0 + n], M[k + 2, j0:j0 + n], M[k + 3, j0:j0 + n]
+                x00, x01, x02, x03 = X0[k], X0[k + 1], X0[k + 2], X0[k + 3]
+                x10, x11, x12, x13 = X1[k], X1[k + 1], X1[k + 2], X1[k + 3]
+                x20, x21, x22, x23 = X2[k], X2[k + 1], X2[k + 2], X2[k + 3]
+                x30, x31, x32, x33 = X3[k], X3[k + 1], X3[k + 2], X3[k + 3]
                 for j in range(n):
-                    m_kj = mk[j]
-                    a0[j] += x0 * m_kj
-                    a1[j] += x1 * m_kj
-                    a2[j] += x2 * m_kj
-                    a3[j] += x3 * m_kj
+                    c0, c1, c2, c3 = m0[j], m1[j], m2[j], m3[j]
+                    a0[j] = a0[j] + x00 * c0 + x01 * c1 + x02 * c2 + x03 * c3
+                    a1[j] = a1[j] + x10 * c0 + x11 * c1 + x12 * c2 + x13 * c3
+                    a2[j] = a2[j] + x20 * c0 + x21 * c1 + x22 * c2 + x23 * c3
+                    a3[j] = a3[j] + x30 * c0 + x31 * c1 + x32 * c2 + x33 * c3
+            for k in range(K4, K):
+                mk = M[k, j0:j0 + n]
+                x0, x1, x2, x3 = X0[k], X1[k], X2[k], X3[k]
+                for j in range(n):
+                    a0[j] += x0 * mk[j]
+                    a1[j] += x1 * mk[j]
+                    a2[j] += x2 * mk[j]
+                    a3[j] += x3 * mk[j]
             for r in range(4):
                 out[b0 + r, j0:j0 + n] = acc[r, :n]
         for b in range(B4, B):
             a0[:] = 0.0
-            for k in range(K):
-                x0 = X[b, k]
+            Xb = X[b]
+            for k in range(0, K4, 4):
+                m0, m1, m2, m3 = M[k, j0:j0 + n], M[k + 1, j0:j0 + n], M[k + 2, j0:j0 + n], M[k + 3, j0:j0 + n]
+                x0, x1, x2, x3 = Xb[k], Xb[k + 1], Xb[k + 2], Xb[k + 3]
+                for j in range(n):
+                    a0[j] = a0[j] + x0 * m0[j] + x1 * m1[j] + x2 * m2[j] + x3 * m3[j]
+            for k in range(K4, K):
+                x0 = Xb[k]
                 mk = M[k, j0:j0 + n]
                 for j in range(n):
                     a0[j] += x0 * mk[j]
