@@ -245,7 +245,8 @@ def _borrowed(typingctx, arr):
     """``arr`` without its memory's reference count: views taken of it cost no
     atomic increments and decrements (a quarter of a 10-sample env step, and a cache
     line that two threads fought over). Only for arrays that outlive every use of
-    the result: the caller's own arguments, within the call."""
+    the result: the caller's own arguments, within the call. Not for a 1-D array
+    that a ``prange`` body writes to: numba's parallel lowering loses those writes."""
     if not isinstance(arr, types.Array):
         return None
 
@@ -259,6 +260,22 @@ def _borrowed(typingctx, arr):
         return dst._getvalue()
 
     return arr(arr), codegen
+
+
+@intrinsic
+def _fetch_add(typingctx, arr, index, value):
+    """Atomically ``arr[index] += value`` (1-D int64 ``arr``, relaxed order);
+    returns the value before."""
+    if not (isinstance(arr, types.Array) and arr.dtype == types.int64 and arr.ndim == 1):
+        return None
+    sig = types.int64(arr, types.intp, types.int64)
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, sig.args[0], ary, [args[1]])
+        return builder.atomic_rmw("add", ptr, args[2], "monotonic")
+
+    return sig, codegen
 
 
 def compiled_for(dispatcher, *args):
@@ -329,32 +346,66 @@ def _first_nan(u):
     return -1
 
 
+#: Sub-envs handed out at a time by :func:`vector_step`'s work sharing.
+STEAL_CHUNK = 4
+
+
+def steal_counters() -> np.ndarray:
+    """The scratch of :func:`vector_step`: chunks taken of each thread's block, at
+    ``[8 h]`` (a cache line each), for numba's current number of threads."""
+    return np.zeros(8 * max(1, numba.get_num_threads()), dtype=np.int64)
+
+
 @njit(cache=True, parallel=True)
-def vector_step(W, a_base, out, u, pending, steps_left, next_step, res, flags):
+def vector_step(W, a_base, out, u, pending, steps_left, next_step, res, flags, taken):
     """One step of every sub-env (rows of ``W``, ``a_base``, ``out``; voltages ``u``)
     in threads, with the vector env's books: a sub-env whose reset is ``pending``
     (NEXT_STEP autoreset) is not stepped and gets zeros; the others count down
     ``steps_left`` and, with ``next_step``, become pending when it reaches zero.
     Column ``b`` of ``res`` (NRES x N) and ``flags`` (NFL x N) gets sub-env ``b``'s
     results. Returns ``(b, ends)``: the first sub-env whose voltage is NaN (then
-    nothing was stepped) or -1, and how many episodes ended."""
+    nothing was stepped) or -1, and how many episodes ended.
+
+    Each thread owns a block of sub-envs (their rows stay in its core's cache) and
+    takes them ``STEAL_CHUNK`` at a time; a thread done with its block takes what
+    is left of the others'. A step ends with its slowest thread, and on a shared
+    machine a core often runs slow for a moment: fixed halves lost 5-15 % to that.
+    ``taken`` (:func:`steal_counters`) is the scratch of that sharing; its length
+    sets the threads used. Which thread steps a sub-env does not change its bits."""
     bad = _first_nan(u)
     if bad >= 0:
         return bad, 0
     W, a_base, out = _borrowed(W), _borrowed(a_base), _borrowed(out)
+    N = W.shape[0]
+    T = max(1, min(taken.shape[0] // 8, N))
+    block = (N + T - 1) // T
+    taken[:] = 0
+    for t in prange(T):
+        for s in range(T):
+            h = (t + s) % T
+            lo = h * block
+            hi = min(N, lo + block)
+            while True:
+                b0 = lo + STEAL_CHUNK * _fetch_add(taken, 8 * h, 1)
+                if b0 >= hi:
+                    break
+                for b in range(b0, min(hi, b0 + STEAL_CHUNK)):
+                    _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b)
     ends = 0
-    for b in prange(W.shape[0]):
-        ends += _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b)
+    for b in range(N):
+        ends += flags[FL_TRUNCATED, b]
     return -1, ends
 
 
 @njit(**_HOT)
-def vector_step_serial(W, a_base, out, u, pending, steps_left, next_step, res, flags):
-    """:func:`vector_step` on the calling thread (cheaper for small batches)."""
+def vector_step_serial(W, a_base, out, u, pending, steps_left, next_step, res, flags, taken):
+    """:func:`vector_step` on the calling thread (cheaper for small batches; ``taken``
+    is not used)."""
     bad = _first_nan(u)
     if bad >= 0:
         return bad, 0
-    W, a_base, out = _borrowed(W), _borrowed(a_base), _borrowed(out)
+    W, a_base, out, u, pending = _borrowed(W), _borrowed(a_base), _borrowed(out), _borrowed(u), _borrowed(pending)
+    steps_left, res, flags = _borrowed(steps_left), _borrowed(res), _borrowed(flags)
     ends = 0
     for b in range(W.shape[0]):
         ends += _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b)

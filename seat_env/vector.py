@@ -25,7 +25,8 @@ from .rewards import WdReward
 from .sensors import NO
 from .simulate import (E_U_PREV, FL_CLIPPED, FL_CONTACT, FL_TERMINATED, FL_TRUNCATED, NFL, NRES, RES_R,
                        RES_R_STOP, RES_R_WD, RES_S_TX, RES_U, W_E, W_OBS, W_P, W_S, W_SOS, W_ST, W_WD_SCALE,
-                       compiled_for, env_reset, vector_step, vector_step_serial, workspace_size)
+                       compiled_for, env_reset, steal_counters, vector_step, vector_step_serial,
+                       workspace_size)
 
 _NO_REC = np.zeros((0, K.NR + 1))
 #: From this many sub-envs on, a step runs in numba threads.
@@ -94,6 +95,7 @@ class SeatSuspensionVectorEnv(VectorEnv):
         if max_episode_steps is not None:
             self._steps_per_episode = min(self._steps_per_episode, int(max_episode_steps))
         self._next_step = mode is AutoresetMode.NEXT_STEP
+        self._taken = steal_counters()
         kernel = vector_step if n >= PARALLEL_MIN_ENVS else vector_step_serial
         self._step_kernel = compiled_for(kernel, *self._step_args(*self._new_results()))
 
@@ -102,7 +104,7 @@ class SeatSuspensionVectorEnv(VectorEnv):
 
     def _step_args(self, res: np.ndarray, flags: np.ndarray) -> tuple:
         return (self._W, self._a_base, self._out, self._u, self._autoreset, self._steps_left, self._next_step,
-                res, flags)
+                res, flags, self._taken)
 
     # ------------------------------------------------------------------ resets
     def _reset_rows(self, rows: np.ndarray, options: dict | None) -> None:

@@ -46,6 +46,37 @@ def test_vector_env_equals_single_envs_step_for_step(n, randomize):
     assert ends >= n  # episodes ended and restarted along the way
 
 
+@pytest.mark.parametrize("lanes", [1, 3, 8])
+def test_threaded_step_is_the_serial_step_however_the_work_is_shared(lanes):
+    """vector_step with 1, 3 or 8 lanes of work sharing (more lanes than threads:
+    lanes run one after another and take what the others left) equals the serial
+    kernel, with episodes ending (then pending: not stepped) and a NaN refused."""
+    from seat_env.simulate import FL_TRUNCATED, vector_step, vector_step_serial
+
+    venv = SeatSuspensionVectorEnv(37, episode_s=2.1, randomize=RANDOMIZE)
+    venv.reset(seed=3)
+    rng = np.random.default_rng(lanes)
+    state = [venv._W.copy(), venv._out.copy(), venv._autoreset.copy(), venv._steps_left.copy()]
+    twin = [a.copy() for a in state]
+    taken = np.zeros(8 * lanes, dtype=np.int64)
+    ended = 0
+    for k in range(venv._steps_per_episode + 3):
+        u = rng.uniform(-1.0, 4.0, 37)
+        if k == 60:
+            u[5] = np.nan
+        outs = []
+        for kernel, (W, out, pending, left) in ((vector_step, state), (vector_step_serial, twin)):
+            res, flags = venv._new_results()
+            outs.append((kernel(W, venv._a_base, out, u, pending, left, True, res, flags, taken), res, flags))
+        (r1, res1, fl1), (r2, res2, fl2) = outs
+        assert r1 == r2 and (r1[0] == 5) == (k == 60)
+        if r1[0] < 0:
+            assert np.array_equal(res1, res2) and np.array_equal(fl1, fl2)
+            ended += r1[1]
+        assert all(np.array_equal(a, b) for a, b in zip(state, twin)), k
+    assert ended == 37 and state[2].all() and fl1[FL_TRUNCATED].sum() == 0
+
+
 def test_same_step_autoreset_gives_final_obs():
     venv = SeatSuspensionVectorEnv(2, autoreset_mode="same_step", episode_s=2.1)
     venv.reset(seed=0)

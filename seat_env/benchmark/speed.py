@@ -178,7 +178,7 @@ def vector_rates(window_s: float, sizes=(1, 16, 256, 1024), sync_sizes=(16, 64),
             for _ in range(m):
                 if Wk[0, W_K] >= (steps - 1) * venv.template.samples_per_step:
                     Wk[:, W_K] = 0.0
-                kernel(Wk, Ak, Ok, Uk, no_reset, far, False, res, flags)
+                kernel(Wk, Ak, Ok, Uk, no_reset, far, False, res, flags, venv._taken)
             return m * n
 
         env_kernel()
