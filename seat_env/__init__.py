@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import importlib
 
-__version__ = "0.2.2"
+__version__ = "0.2.3"
 
 _LAZY = {
     "PlantParams": "seat_env.params",

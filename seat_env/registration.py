@@ -16,6 +16,8 @@ Version history of ``SeatSuspension``:
   (a replay of a closed-loop run now equals it bit for bit). Measured against
   0.2.1: the rewards of a 30 s episode with 2 mm free play by <= 5e-10 relative,
   the TFE of a 60 s sky-hook run by 3e-14. The interface is unchanged.
+  seat-env 0.2.3: speed only (the vector env's threads share its sub-envs in
+  chunks); every observation, reward and excitation equals 0.2.2's bit for bit.
 """
 
 ENV_ID = "SeatSuspension-v0"
