@@ -21,6 +21,7 @@ from numba import njit
 from scipy import fft as sp_fft
 
 from .errors import InputError
+from .pcg64 import entropy_words, phasors
 
 #: The paper's band (0.5-10 Hz) and intensities (RMS acceleration, m/s^2).
 PAPER_BAND_HZ = (0.5, 10.0)
@@ -271,6 +272,9 @@ def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPE
     float64 (B x n) array to write ``a`` into (and return)."""
     n, lo, hi = _check(rms_ms2, duration_s, fs, band_hz)
     seeds = list(seeds)
+    for seed in seeds:
+        if not (seed is None or (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0)):
+            raise InputError(f"excitation: a seed must be a whole number >= 0 (or None), got {seed!r}")
     B = len(seeds)
     rms = np.broadcast_to(np.asarray(rms_ms2, dtype=float), (B,))
     key = (n, float(fs), lo, hi, float(ramp_s))
@@ -324,18 +328,25 @@ def _in_threads(fn, arg_lists) -> None:
         raise errors[0]
 
 
+def _band_phasors(seeds, L: int) -> np.ndarray:
+    """``exp(2j pi default_rng(seed).random(L))`` per seed (B x L): in numba for
+    whole-number seeds (:mod:`seat_env.pcg64`, no GIL), else through NumPy."""
+    ent = entropy_words(seeds)
+    if ent is None:
+        raw = np.array([np.random.PCG64(seed).random_raw(L) for seed in seeds], dtype=np.uint64).reshape(-1, L)
+        return np.exp(2j * np.pi * ((raw >> np.uint64(11)) * _2_POW_M53))
+    out = np.empty((len(seeds), L), dtype=complex)
+    phasors(*ent, out)
+    return out
+
+
 def _synthesise(pl: _Plan, motion_matrix, n: int, seeds, rms: np.ndarray, a_out: np.ndarray, v_out,
                 q_out, spec_buffer: np.ndarray, fft_workers: int) -> None:
     """One block of :func:`white_noise_batch` into ``a_out`` (and ``v_out``, ``q_out``
     with ``motion_matrix``, :func:`_motion_matrix`), on the zeroed ``spec_buffer``
     (handed back zeroed) and ``fft_workers`` FFT threads."""
     B = len(seeds)
-    L = pl.i1 - pl.i0
-    raw = np.empty((B, L), dtype=np.uint64)
-    for b, seed in enumerate(seeds):
-        raw[b] = np.random.PCG64(seed).random_raw(L)
-    phases = (raw >> np.uint64(11)) * _2_POW_M53  # = default_rng(seed).random(L), without a Generator per row
-    band_a = np.exp(2j * np.pi * phases)
+    band_a = _band_phasors(seeds, pl.i1 - pl.i0)
     spec = spec_buffer[:B]  # zero outside the band
     motion = v_out is not None
     try:

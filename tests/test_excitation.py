@@ -111,15 +111,25 @@ def test_the_fade_in_is_the_product_of_the_window_and_the_displacement():
 
 
 def test_the_phases_are_those_of_default_rng():
-    """The synthesis draws its random phases from the raw PCG64 stream: the same
-    numbers as ``numpy.random.default_rng(seed).random``."""
-    from seat_env.excitation import _plan
+    """The synthesis draws its random phases with numba's copy of NumPy's seeding
+    and PCG64 stream: exactly ``exp(2j pi default_rng(seed).random(L))``, for seeds
+    of one, two and more 32-bit words; other seeds go through NumPy itself."""
+    from seat_env.excitation import _band_phasors, _plan
+    from seat_env.pcg64 import entropy_words
 
     pl = _plan(12000, 1000.0, 0.5, 10.0, 1.0)
     L = pl.i1 - pl.i0
-    for seed in (0, 7, 2**40 + 3):
-        raw = np.random.PCG64(seed).random_raw(L)
-        assert np.array_equal((raw >> np.uint64(11)) * (1.0 / 2 ** 53), np.random.default_rng(seed).random(L))
+    seeds = [0, 7, 2**32 - 1, 2**32, 2**40 + 3, 2**63 - 2, 2**64 + 5, 3**90, np.int64(11), np.uint64(2**63 + 1)]
+    seeds += [int(s) for s in np.random.default_rng(1).integers(0, 2**63 - 1, 40)]
+    expected = np.array([np.exp(2j * np.pi * np.random.default_rng(s).random(L)) for s in seeds])
+    assert entropy_words(seeds) is not None
+    assert np.array_equal(_band_phasors(seeds, L), expected)
+    for other in (None, -1, 2.5, True):
+        assert entropy_words([3, other]) is None
+    assert np.all(np.abs(np.abs(_band_phasors([None], L)) - 1.0) < 1e-15)  # fresh entropy, through NumPy
+    for bad in (-1, 2.5, True, "7"):
+        with pytest.raises(InputError, match="seed must be a whole number"):
+            white_noise(1.0, 5.0, 1000.0, seed=bad)
 
 
 def test_an_error_in_a_synthesis_thread_reaches_the_caller():
