@@ -288,22 +288,28 @@ def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPE
                          f"({B}, {n})")
     v = np.empty((B, n)) if with_motion else None
     q = np.empty((B, n)) if with_motion else None
-    blocks = [slice(b0, min(B, b0 + BLOCK_ROWS)) for b0 in range(0, B, BLOCK_ROWS)]
+    blocks: queue.SimpleQueue = queue.SimpleQueue()  # taken one at a time: a thread slowed by the host does fewer
+    for b0 in range(0, B, BLOCK_ROWS):
+        blocks.put(slice(b0, min(B, b0 + BLOCK_ROWS)))
 
-    def synthesise(mine, fft_workers):
+    def synthesise(fft_workers):
         spec = _take_spectrum(pl.n_fft // 2 + 1)
         try:
-            for rows in mine:
+            while True:
+                try:
+                    rows = blocks.get_nowait()
+                except queue.Empty:
+                    return
                 _synthesise(pl, motion, n, seeds[rows], rms[rows], out[rows], None if v is None else v[rows],
                             None if q is None else q[rows], spec, fft_workers)
         finally:
             _give_back(spec)
 
-    threads = min(SYNTH_THREADS, len(blocks))
-    if threads == 1:
-        synthesise(blocks, -1)
+    threads = min(SYNTH_THREADS, blocks.qsize())
+    if threads <= 1:
+        synthesise(-1)
     else:
-        _in_threads(synthesise, [(blocks[t::threads], 1) for t in range(threads)])
+        _in_threads(synthesise, [(1,)] * threads)
     return (out, v, q) if with_motion else out
 
 
