@@ -160,10 +160,11 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
 
 @njit(**_INLINE)
 def _sections(sos):
-    """The three Wd sections of ``sos`` (3 x 6) as tuples (registers, as ``p_tuple``)."""
-    return ((sos[0, 0], sos[0, 1], sos[0, 2], sos[0, 3], sos[0, 4], sos[0, 5]),
-            (sos[1, 0], sos[1, 1], sos[1, 2], sos[1, 3], sos[1, 4], sos[1, 5]),
-            (sos[2, 0], sos[2, 1], sos[2, 2], sos[2, 3], sos[2, 4], sos[2, 5]))
+    """The three Wd sections of ``sos`` (3 x 6, flattened to 18) as tuples
+    (registers, as ``p_tuple``)."""
+    return ((sos[0], sos[1], sos[2], sos[3], sos[4], sos[5]),
+            (sos[6], sos[7], sos[8], sos[9], sos[10], sos[11]),
+            (sos[12], sos[13], sos[14], sos[15], sos[16], sos[17]))
 
 
 # ---- the env's workspace: every array of one plant's control step in one buffer,
@@ -194,7 +195,7 @@ def workspace_views(W: np.ndarray, state_len: int) -> dict[str, np.ndarray]:
 
 @njit(**_INLINE)
 def _views(W):
-    return (W[W_P:W_SOS], W[W_SOS:W_E].reshape((3, 6)), W[W_E:W_ST], W[W_ST:W_OBS],
+    return (W[W_P:W_SOS], W[W_SOS:W_E], W[W_E:W_ST], W[W_ST:W_OBS],
             W[W_OBS:W_HI], W[W_HI:W_S], W[W_S:])
 
 
@@ -424,10 +425,11 @@ def rollout(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, rec):
     K._record(S, load_y(S), a_seat, f_mr, rec, 0)
     k = 0
     u = 0.0
+    sections = sos.reshape(18)
     while k < N - 1:
         n = min(spc, N - 1 - k)
         u = law_u(L, obs)
-        control_step(S, E, P, a_base, k, n, u, Ts, n_sub, sos, pole, np.inf, stats, obs, rec)
+        control_step(S, E, P, a_base, k, n, u, Ts, n_sub, sections, pole, np.inf, stats, obs, rec)
         k += n
     rec[N - 1, R_U] = u
 
