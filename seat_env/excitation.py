@@ -236,8 +236,6 @@ def _fade_in_and_scale(a, head, win, rms, out, scale):
             ob[j] = ab[j] * c
 
 
-_2_POW_M53 = 1.0 / 9007199254740992.0
-
 #: Rows synthesised together: the temporaries of a block stay within a few MB.
 BLOCK_ROWS = 16
 #: Threads that synthesise the blocks of a batch (each block on one thread).
@@ -335,14 +333,11 @@ def _in_threads(fn, arg_lists) -> None:
 
 
 def _band_phasors(seeds, L: int) -> np.ndarray:
-    """``exp(2j pi default_rng(seed).random(L))`` per seed (B x L): in numba for
-    whole-number seeds (:mod:`seat_env.pcg64`, no GIL), else through NumPy."""
-    ent = entropy_words(seeds)
-    if ent is None:
-        raw = np.array([np.random.PCG64(seed).random_raw(L) for seed in seeds], dtype=np.uint64).reshape(-1, L)
-        return np.exp(2j * np.pi * ((raw >> np.uint64(11)) * _2_POW_M53))
+    """``exp(2j pi default_rng(seed).random(L))`` per seed (B x L), in numba
+    (:mod:`seat_env.pcg64`, no GIL); a None seed draws fresh entropy, as NumPy's."""
+    words, counts = entropy_words([np.random.SeedSequence().entropy if s is None else s for s in seeds])
     out = np.empty((len(seeds), L), dtype=complex)
-    phasors(*ent, out)
+    phasors(words, counts, out)
     return out
 
 

@@ -318,13 +318,13 @@ NFL = 4
 
 @njit(**_INLINE)
 def _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b):
-    """Sub-env ``b`` of :func:`vector_step`; returns 1 if its episode ended."""
+    """Sub-env ``b`` of :func:`vector_step`."""
     if pending[b]:
         for q in range(NRES):
             res[q, b] = 0.0
         for q in range(NFL):
             flags[q, b] = False
-        return 0
+        return
     r, r_wd, r_stop, u_applied, contact, s_tx = env_step_record(W[b], a_base[b], out[b], u[b], None)
     res[RES_R, b], res[RES_R_WD, b], res[RES_R_STOP, b] = r, r_wd, r_stop
     res[RES_U, b], res[RES_S_TX, b] = u_applied, s_tx
@@ -336,7 +336,6 @@ def _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b
     flags[FL_TERMINATED, b] = False
     if next_step:
         pending[b] = ended
-    return 1 if ended else 0
 
 
 @njit(**_INLINE)
@@ -345,6 +344,15 @@ def _first_nan(u):
         if math.isnan(u[b]):
             return b
     return -1
+
+
+@njit(**_INLINE)
+def _ends(flags):
+    """Episodes that ended in the step whose flags these are."""
+    ends = 0
+    for b in range(flags.shape[1]):
+        ends += flags[FL_TRUNCATED, b]
+    return ends
 
 
 #: Sub-envs handed out at a time by :func:`vector_step`'s work sharing.
@@ -392,10 +400,7 @@ def vector_step(W, a_base, out, u, pending, steps_left, next_step, res, flags, t
                     break
                 for b in range(b0, min(hi, b0 + STEAL_CHUNK)):
                     _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b)
-    ends = 0
-    for b in range(N):
-        ends += flags[FL_TRUNCATED, b]
-    return -1, ends
+    return -1, _ends(flags)
 
 
 @njit(**_HOT)
@@ -407,10 +412,9 @@ def vector_step_serial(W, a_base, out, u, pending, steps_left, next_step, res, f
         return bad, 0
     W, a_base, out, u, pending = _borrowed(W), _borrowed(a_base), _borrowed(out), _borrowed(u), _borrowed(pending)
     steps_left, res, flags = _borrowed(steps_left), _borrowed(res), _borrowed(flags)
-    ends = 0
     for b in range(W.shape[0]):
-        ends += _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b)
-    return -1, ends
+        _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b)
+    return -1, _ends(flags)
 
 
 @njit(**_HOT)
