@@ -36,7 +36,9 @@ ROOT_RUNS = Path("runs")
 #: Top-level keys of a training config (a config file may add its own).
 TOP_KEYS = ("algo", "total_timesteps", "n_envs", "seed", "torch_threads", "policy", "policy_kwargs",
             "policy_init_action", "rescale_actions", "obs_scale", "frame_stack", "env", "hyper", "eval",
-            "checkpoint_every", "checkpoint_every_s", "action_noise_std")
+            "checkpoint_every", "checkpoint_every_s", "action_noise_std", "trainer")
+#: PPO's trainers (``trainer`` in the config): SB3's own loops, or agents.batched_ppo's.
+PPO_TRAINERS = ("sb3", "batched")
 EVAL_KEYS = ("every_steps", "loads", "rms", "duration_s", "seed")
 #: The file a run folder keeps its resolved config in, for --resume.
 RUN_FILE = "run.json"
@@ -101,6 +103,7 @@ def load_train_config(algo: str, config: str | None = None, overrides: Sequence[
     if cfg.get("algo", algo) != algo:
         raise InputError(f"config is for {cfg.get('algo')!r}, not {algo!r}")
     cfg["algo"] = algo
+    check_trainer(algo, cfg)
     return cfg
 
 
@@ -138,6 +141,7 @@ def policy_metadata(cfg: dict, vec, timesteps: int, seed: int) -> dict[str, Any]
     return {"algo": cfg["algo"], "rescale_actions": bool(cfg.get("rescale_actions", True)),
             "obs_scale": cfg.get("obs_scale"), "u_min": p.u_min, "u_max": p.u_max,
             "frame_stack": int(cfg.get("frame_stack", 1)), "env": cfg.get("env", {}),
+            "trainer": cfg.get("trainer", "sb3"),
             "timesteps": int(timesteps), "seed": int(seed)}
 
 
@@ -198,6 +202,25 @@ def evaluate_policy_batch(model, cfg: dict, loads, rms_values, duration_s: float
     return rows
 
 
+def check_trainer(algo: str, cfg: dict) -> str:
+    """The config's ``trainer`` (default ``sb3``), or a one-line refusal."""
+    trainer = cfg.get("trainer", "sb3")
+    if trainer not in PPO_TRAINERS or (algo != "ppo" and trainer != "sb3"):
+        raise InputError(f"trainer {trainer!r}: use {' or '.join(PPO_TRAINERS)} for ppo, sb3 for sac and td3")
+    return trainer
+
+
+def model_class(algo: str, cfg: dict):
+    """The SB3 algorithm class that trains ``algo`` under ``cfg`` (PPO: its ``trainer``)."""
+    from stable_baselines3 import PPO, SAC, TD3
+
+    if check_trainer(algo, cfg) == "batched":
+        from .batched_ppo import BatchedPPO
+
+        return BatchedPPO
+    return {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+
+
 def train(algo: str, config: str | None = None, overrides: Sequence[str] | None = None,
           total_timesteps: int | None = None, n_envs: int | None = None, seed: int | None = None,
           logdir: str | None = None, name: str | None = None, progress: bool = True,
@@ -243,7 +266,6 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
                          f"--resume {run_dir})")
 
     import torch
-    from stable_baselines3 import PPO, SAC, TD3
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList
     from stable_baselines3.common.noise import NormalActionNoise
 
@@ -257,7 +279,7 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
     policy_kwargs = copy.deepcopy(cfg.get("policy_kwargs", {}))
     if algo != "ppo":
         policy_kwargs.pop("log_std_init", None)
-    model_cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+    model_cls = model_class(algo, cfg)
     try:
         model = model_cls(cfg.get("policy", "MlpPolicy"), vec, seed=seed, device="cpu", verbose=0,
                           tensorboard_log=str(run_dir), policy_kwargs=policy_kwargs, **kwargs)

@@ -63,24 +63,36 @@ class SB3VecEnv(VecEnv):
         self._actions = self.volts(actions)
 
     def step_wait(self):
-        obs, rew, term, trunc, info = self.venv.step(self._actions)
+        stacked, rew, dones, trunc, last, info = self.step_arrays(self._actions)
+        keys = ("reward_wd", "reward_stop", "stop_contact")
+        infos = [dict(zip(keys, row)) for row in zip(info["reward_wd"].tolist(), info["reward_stop"].tolist(),
+                                                     info["stop_contact"].tolist())]
+        for i in np.flatnonzero(dones):
+            infos[i]["terminal_observation"] = last[i]
+            infos[i]["TimeLimit.truncated"] = bool(trunc[i])
+        return stacked, rew, dones, infos
+
+    def step_arrays(self, volts: np.ndarray):
+        """One step of every sub-env for voltages ``volts`` (shape ``(num_envs, 1)``),
+        as arrays: ``(policy_obs, rewards, dones, truncated, last_obs, info)``.
+        ``policy_obs`` is what the policy sees next (a new episode's first input where
+        one ended), ``truncated`` marks episodes that ended by the time limit and not
+        a termination, and ``last_obs`` holds, in the rows that ended, the input the
+        ending step led to (SB3's ``terminal_observation``; other rows undefined)."""
+        obs, rew, term, trunc, info = self.venv.step(volts)
         dones = term | trunc
-        infos = [{"reward_wd": float(info["reward_wd"][i]), "reward_stop": float(info["reward_stop"][i]),
-                  "stop_contact": bool(info["stop_contact"][i])} for i in range(self.num_envs)]
         done_rows = np.flatnonzero(dones)
         obs = self._obs(obs)
         if done_rows.size:
             last = obs.copy()
             last[done_rows] = self._obs(info["final_obs"][done_rows])
-            stacked = self.frames.push(last)
-            for i in done_rows:
-                infos[i]["terminal_observation"] = stacked[i]
-                infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+            last = self.frames.push(last)
             self.frames.restart(done_rows, obs)
             stacked = self.frames.stacked() if self.frames.n > 1 else obs
         else:
+            last = None
             stacked = self.frames.push(obs)
-        return stacked, rew.astype(np.float32), dones, infos
+        return stacked, rew.astype(np.float32), dones, trunc & ~term, last, info
 
     def seed(self, seed=None):
         self._seed = seed
