@@ -88,6 +88,7 @@ class BatchedPPO(PPO):
         if not isinstance(self.action_space, spaces.Box):
             raise ValueError("BatchedPPO acts in a Box action space")
         obs_dim = int(np.prod(self.observation_space.shape))
+        self.rollout_buffer = None  # SB3's, replaced by the rollout tensors (the same size)
         self.rollout = Rollout(self.n_steps, self.n_envs, obs_dim, int(np.prod(self.action_space.shape)))
         self._low = self.action_space.low.astype(np.float32)
         self._high = self.action_space.high.astype(np.float32)

@@ -80,6 +80,16 @@ def _seeds(text: str) -> list[int]:
     return out
 
 
+def _whole_positive(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return v
+
+
 def _list(text: str | None, sep: str) -> list[str]:
     return [t.strip() for t in (text or "").split(sep) if t.strip()]
 
@@ -198,6 +208,14 @@ def cmd_benchmark(a: argparse.Namespace) -> int:
         print("\n\n".join(format_robustness(r) for r in each))
         if a.plot:
             plot_robustness(each[0], a.plot)
+    elif a.which == "training":
+        _check_training_args(a)
+        from .benchmark.training import TRAINERS, format_training, run_training_benchmark
+
+        result = run_training_benchmark(_list(a.trainers, ",") or tuple(TRAINERS), a.total_timesteps or 3_000_000,
+                                        a.eval_every or 100_000, a.seed if a.seed is not None else 1, a.config,
+                                        stop_at_front=not a.full_budget)
+        print(format_training(result))
     else:
         from .benchmark.controllers import format_front, run_controller_benchmark
 
@@ -209,6 +227,15 @@ def cmd_benchmark(a: argparse.Namespace) -> int:
     if a.json:
         write_json(a.json, result)
     return 0
+
+
+def _check_training_args(a: argparse.Namespace) -> None:
+    """``benchmark training`` scores on the validation seeds of the paper plant only."""
+    given = [o for o, v in (("--seeds", a.seeds), ("--duration", a.duration), ("--policy", a.policy),
+                            ("--plot", a.plot), ("--plants", a.plants), ("--effects", a.effects)) if v]
+    if given or a.plant != "paper":
+        raise InputError(f"benchmark training takes no {', '.join(given) or '--plant'} (it trains on the config's "
+                         "plant and scores on the validation seeds 32001-32002 of the paper plant)")
 
 
 def cmd_export_policy(a: argparse.Namespace) -> int:
@@ -380,11 +407,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace an existing run of the same name")
     p.set_defaults(func=cmd_replay)
 
-    p = sub.add_parser("benchmark", help="paper tables, the controller front, robustness on other plants",
+    p = sub.add_parser("benchmark", help="paper tables, the controller front, robustness on other plants, "
+                                         "the trainers' speed",
                        description="paper: the model against Tables 2 and 3. controllers: the TFE-stroke front "
                                    "of constant voltages, sky-hook gains, stroke guards and a policy. robustness: "
-                                   "a policy's margin over that front recomputed on other plants.")
-    p.add_argument("which", choices=("paper", "controllers", "robustness"))
+                                   "a policy's margin over that front recomputed on other plants. training: the PPO "
+                                   "trainers side by side (env-steps/s, collect/update split, time to a policy "
+                                   "that beats the front on the validation seeds).")
+    p.add_argument("which", choices=("paper", "controllers", "robustness", "training"))
     p.add_argument("--json", metavar="OUT")
     p.add_argument("--plant", default="paper")
     p.add_argument("--passive", default="passive", help="passive preset for table3-passive")
@@ -396,6 +426,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plants", metavar="A.yaml,B.yaml", help="(robustness) plant files to test on, beside the nominal")
     p.add_argument("--effects", metavar="SPEC;SPEC", help="(robustness) one plant per effect spec "
                    "NAME:key=value,... (as simulate --effect); default: each catalogue effect at its typical value")
+    p.add_argument("--trainers", metavar="A,B", help="(training) trainers to compare (default: sb3,batched)")
+    p.add_argument("--config", help="(training) training YAML (default configs/train/ppo.yaml)")
+    p.add_argument("--total-timesteps", type=_whole_positive, help="(training) budget per trainer (default 3000000)")
+    p.add_argument("--eval-every", type=_whole_positive, help="(training) steps between validation scores "
+                                                              "(default 100000)")
+    p.add_argument("--seed", type=_seed, help="(training) training seed (default 1)")
+    p.add_argument("--full-budget", action="store_true", help="(training) train the whole budget instead of "
+                                                               "stopping at the first policy that beats the front")
     p.set_defaults(func=cmd_benchmark)
 
     p = sub.add_parser("evaluate", help="TFE, s_tx and reward of an agent",

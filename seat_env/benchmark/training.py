@@ -96,8 +96,9 @@ class FrontClock(BaseCallback):
         if self.num_timesteps < self.next:
             return True
         self.next = (self.num_timesteps // self.every + 1) * self.every
+        wall = self.wall()
         t0, c0 = time.perf_counter(), time.process_time()
-        scored = self.score()
+        scored = self.score(wall)
         dt, dc = time.perf_counter() - t0, time.process_time() - c0
         self.paused_s += dt
         self.collect[0] -= dt  # the scoring ran inside a rollout
@@ -107,7 +108,7 @@ class FrontClock(BaseCallback):
             self.front_at = scored
         return not (self.stop_at_front and self.front_at is not None)
 
-    def score(self) -> dict[str, Any]:
+    def score(self, wall: float) -> dict[str, Any]:
         """Save the policy, load it as every command does (tensors only) and score it."""
         from .._agents import agents_module
         from ..sweep.validation import score
@@ -118,7 +119,7 @@ class FrontClock(BaseCallback):
                                                self.seed)
             scored = score(agents_module("policy").PolicyAgent.load(path), self.front)
         s = scored["summary"]
-        row = {"timesteps": int(self.num_timesteps), "wall_s": self.wall(), "beats_front": bool(s["beats_front"]),
+        row = {"timesteps": int(self.num_timesteps), "wall_s": wall, "beats_front": bool(s["beats_front"]),
                "worst_margin": s["worst_margin"], "points_below_front": s["points_below_front"],
                "margins": [p["policy"]["margin"] for p in scored["points"]]}
         self.scores.append(row)
@@ -193,15 +194,18 @@ def validation_front(progress: bool = True) -> dict[str, Any]:
 
 def run_training_benchmark(trainers: Sequence[str] = tuple(TRAINERS), max_steps: int = 3_000_000,
                            eval_every: int = 100_000, seed: int = 1, config: str | None = None,
-                           stop_at_front: bool = True, progress: bool = True) -> dict[str, Any]:
+                           stop_at_front: bool = True, progress: bool = True, front: dict | None = None,
+                           extra: Sequence[str] = ()) -> dict[str, Any]:
     """Every trainer in ``trainers`` on ``config`` (default ``configs/train/ppo.yaml``),
-    one after the other, against one validation front."""
+    one after the other, against one validation front (``front``: one computed
+    before, e.g. a shorter one in a test). ``extra``: ``--set`` overrides for every
+    row, after each trainer's own."""
     unknown = [t for t in trainers if t not in TRAINERS]
     if unknown:
         raise InputError(f"unknown trainer {unknown[0]!r} (use {', '.join(TRAINERS)})")
     if max_steps <= 0 or eval_every <= 0:
         raise InputError("--total-timesteps and --eval-every must be positive")
-    front = validation_front(progress)
+    front = front if front is not None else validation_front(progress)
     rows = []
     for name in trainers:
         if progress:
@@ -209,7 +213,7 @@ def run_training_benchmark(trainers: Sequence[str] = tuple(TRAINERS), max_steps:
 
             print(f"training {name} (up to {max_steps} steps, scored every {eval_every}) ...", file=sys.stderr,
                   flush=True)
-        rows.append(run_trainer(name, front, max_steps, eval_every, seed, config, stop_at_front))
+        rows.append(run_trainer(name, front, max_steps, eval_every, seed, config, stop_at_front, extra))
     base = rows[0]["steps_per_s"]
     for r in rows:
         r["speedup_vs_first"] = r["steps_per_s"] / base

@@ -1,0 +1,165 @@
+"""PPO's trainers: the batched trainer is SB3's PPO bit for bit, each trainer learns on
+a small budget, and ``seat-env benchmark training`` reports them side by side."""
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from agents.policy import PolicyAgent, read_metadata  # noqa: E402
+from agents.train import load_train_config, make_vec_env, train  # noqa: E402
+from seat_env.errors import InputError  # noqa: E402
+
+from conftest import run_cli  # noqa: E402
+
+#: One load and intensity, 5 s episodes: a small problem that PPO improves on within seconds.
+LEARN = ["env.load_kg=55.0", "env.rms_ms2=1.36", "env.episode_s=5.0", "eval.every_steps=1000000",
+         "checkpoint_every=1000000", "n_envs=16", "hyper.n_steps=64", "hyper.batch_size=256", "hyper.n_epochs=4",
+         "hyper.learning_rate=1e-3"]
+LEARN_STEPS = 49_152
+
+
+def _model(cls, cfg, seed):
+    import torch
+
+    vec = make_vec_env(cfg, 4, seed)
+    model = cls("MlpPolicy", vec, seed=seed, device="cpu", verbose=0, policy_kwargs=cfg["policy_kwargs"],
+                **dict(cfg["hyper"], n_steps=64, batch_size=48, n_epochs=2, sde_sample_freq=8))
+    with torch.no_grad():
+        model.policy.action_net.bias.fill_(-1.0)
+    return model
+
+
+def test_batched_ppo_trains_the_same_policy_as_sb3_bit_for_bit():
+    """Same seed and hyper-parameters: the same rollouts (time-limit ends included, 2.5 s
+    episodes), the same minibatches, the same weights after five updates."""
+    import torch
+    from stable_baselines3 import PPO
+
+    from agents.batched_ppo import BatchedPPO
+
+    torch.set_num_threads(1)
+    cfg = load_train_config("ppo", overrides=["env.episode_s=2.5"])
+    weights = {}
+    for cls in (PPO, BatchedPPO):
+        model = _model(cls, cfg, 3)
+        model.learn(64 * 4 * 5)
+        weights[cls] = model.policy.state_dict()
+    assert weights[PPO].keys() == weights[BatchedPPO].keys()
+    for key, w in weights[PPO].items():
+        assert torch.equal(w, weights[BatchedPPO][key]), key
+    moved = _model(PPO, cfg, 3).policy.state_dict()
+    assert any(not torch.equal(moved[k], w) for k, w in weights[PPO].items())  # the updates did change it
+
+
+def _constant_line_margin(agent, duration_s=20.0, seed=32001):
+    """The agent's TFE and stroke at 55 kg, 1.36 m/s^2 and its margin below the
+    constant-voltage line (0..10 V) at its own stroke, on one excitation."""
+    from seat_env.benchmark.controllers import front_or_edge, run_controller_benchmark
+    from seat_env.sweep.validation import score
+
+    front = run_controller_benchmark(policy=None, seeds=[seed], duration_s=duration_s, loads=[55.0],
+                                     rms_values=[1.36], progress=False)
+    point = score(agent, front)["points"][0]
+    p = point["policy"]
+    zero = next(c for c in front["points"][0]["classical"] if c["kind"] == "constant" and c["setting"] == 0.0)
+    line, _ = front_or_edge(front["points"][0]["classical"], p["s_tx_mm"], ("constant",))
+    return p["tfe"], p["s_tx_mm"], line - p["tfe"], zero
+
+
+@pytest.mark.parametrize("trainer", ["batched", pytest.param("sb3", marks=pytest.mark.slow)])
+def test_each_trainer_learns_to_beat_constant_0v_at_the_same_stroke(tmp_path, trainer):
+    """From the passive seat (0 V) the policy must come out below the constant-voltage
+    line at its own stroke: lower TFE than the constant voltage that uses that stroke,
+    with no more stroke than 0 V. The untrained policy is 0 V itself (margin 0): fails."""
+    rec = train("ppo", overrides=[f"trainer={trainer}", *LEARN], total_timesteps=LEARN_STEPS, seed=2,
+                logdir=str(tmp_path / trainer), progress=False)
+    agent = PolicyAgent.load(rec["final_model"])
+    tfe, s_tx, margin, zero = _constant_line_margin(agent)
+    assert s_tx <= zero["s_tx_mm"] + 0.1, (s_tx, zero)
+    assert margin > 0.005, (tfe, s_tx, margin, zero)
+    assert read_metadata(rec["final_model"])["trainer"] == trainer
+
+
+def test_an_untrained_policy_does_not_pass_the_learning_bar(tmp_path):
+    rec = train("ppo", overrides=["trainer=batched", *LEARN, "hyper.learning_rate=0.0"], total_timesteps=2048, seed=2,
+                logdir=str(tmp_path / "lr0"), progress=False)
+    _, _, margin, _ = _constant_line_margin(PolicyAgent.load(rec["final_model"]))
+    assert margin <= 0.005
+
+
+def test_trainer_key_is_checked_before_anything_is_made(tmp_path):
+    with pytest.raises(InputError, match="trainer 'fast'"):
+        train("ppo", overrides=["trainer=fast"], logdir=str(tmp_path / "x"))
+    with pytest.raises(InputError, match="sb3 for sac"):
+        train("sac", overrides=["trainer=batched"], logdir=str(tmp_path / "y"))
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+def test_benchmark_training_reports_the_trainers_side_by_side(tmp_path):
+    """Both rows, from fresh starts, scored against one front (here a short one: the
+    command's own is 120 s at the six points on seeds 32001-32002)."""
+    from seat_env.benchmark.training import format_training, run_training_benchmark
+    from seat_env.sweep.validation import validation_front
+
+    front = validation_front({"plant": "paper", "seeds": [32001], "duration_s": 6.0, "loads": [55.0, 90.0],
+                              "rms": [1.02, 1.36, 1.91]})
+    rec = run_training_benchmark(max_steps=2048, eval_every=1024, seed=1, front=front, stop_at_front=False,
+                                 progress=False, extra=["n_envs=8", "hyper.n_steps=128", "hyper.batch_size=256",
+                                                        "hyper.n_epochs=2", "eval.every_steps=1000000"])
+    assert [r["trainer"] for r in rec["rows"]] == ["sb3", "batched"]
+    for r in rec["rows"]:
+        assert r["timesteps"] == 2048 and r["steps_per_s"] > 0 and 0 < r["fraction_of_bare_env"] < 1
+        assert r["collect_wall_s"] > 0 and r["update_wall_s"] > 0 and r["scoring_s"] > 0
+        assert [s["timesteps"] for s in r["scores"]] == [1024, 2048]
+        assert all(len(s["margins"]) == 6 for s in r["scores"])
+        assert r["time_to_front_s"] is None or r["steps_to_front"] in (1024, 2048)
+    table = format_training(rec)
+    assert "sb3" in table and "batched" in table and "to front" in table
+    json.dumps(rec)
+
+
+def test_benchmark_training_cli_refuses_what_it_does_not_take():
+    bad = run_cli("benchmark", "training", "--seeds", "31001")
+    assert bad.returncode == 2 and "validation seeds" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+    bad = run_cli("benchmark", "training", "--trainers", "sb3,nope")
+    assert bad.returncode == 2 and "unknown trainer 'nope'" in bad.stderr
+
+
+def _tb_tags(run_dir):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    tags = set()
+    for e in run_dir.rglob("events.out.tfevents.*"):
+        acc = EventAccumulator(str(e))
+        acc.Reload()
+        tags |= set(acc.Tags()["scalars"])
+    return tags
+
+
+def test_batched_runs_log_the_same_tags_and_export_like_sb3_runs(tmp_path):
+    """The same TensorBoard scalars as SB3's PPO, and a policy zip that loads through
+    seat_env.json + tensors and exports to ONNX within 1e-5 V."""
+    pytest.importorskip("onnxscript")
+    pytest.importorskip("onnxruntime")
+    from agents.export import episode_inputs, export_policy, sb3_volts
+    from seat_env.deploy import OnnxPolicy
+
+    short = ["n_envs=4", "hyper.n_steps=128", "hyper.batch_size=128", "hyper.n_epochs=2", "eval.every_steps=512",
+             "eval.duration_s=3", "eval.loads=[55.0]", "eval.rms=[1.36]", "env.episode_s=3", "checkpoint_every=1024"]
+    runs = {t: tmp_path / t for t in ("sb3", "batched")}
+    for t, run in runs.items():
+        train("ppo", overrides=[f"trainer={t}", *short], total_timesteps=2048, seed=6, logdir=str(run),
+              progress=False)
+        assert list((run / "checkpoints").glob("step-*.zip"))
+    tags = {t: _tb_tags(run) for t, run in runs.items()}
+    assert tags["sb3"] == tags["batched"] and "train/approx_kl" in tags["batched"], tags
+    assert any(t.startswith("physical/tfe_") for t in tags["batched"])
+    zpath = runs["batched"] / "final.zip"
+    info = export_policy(zpath, tmp_path / "onnx")
+    agent = PolicyAgent.load(zpath)
+    x = episode_inputs(agent, 2000, seed=11)
+    assert np.max(np.abs(OnnxPolicy(tmp_path / "onnx").act_batch(x)[:, 0] - sb3_volts(agent, x)[:, 0])) < 1e-5
+    assert info["check"]["max_abs_error_v"] < 1e-5
