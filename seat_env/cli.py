@@ -210,10 +210,10 @@ def cmd_benchmark(a: argparse.Namespace) -> int:
             plot_robustness(each[0], a.plot)
     elif a.which == "training":
         _check_training_args(a)
-        from .benchmark.training import TRAINERS, format_training, run_training_benchmark
+        from .benchmark.training import DEFAULT_TRAINERS, format_training, run_training_benchmark
 
-        result = run_training_benchmark(_list(a.trainers, ",") or tuple(TRAINERS), a.total_timesteps or 3_000_000,
-                                        a.eval_every or 100_000, a.seed if a.seed is not None else 1, a.config,
+        result = run_training_benchmark(_list(a.trainers, ",") or DEFAULT_TRAINERS, a.total_timesteps or 3_000_000,
+                                        a.eval_every or 100_000, a.seed if a.seed is not None else 1,
                                         stop_at_front=not a.full_budget)
         print(format_training(result))
     else:
@@ -426,8 +426,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plants", metavar="A.yaml,B.yaml", help="(robustness) plant files to test on, beside the nominal")
     p.add_argument("--effects", metavar="SPEC;SPEC", help="(robustness) one plant per effect spec "
                    "NAME:key=value,... (as simulate --effect); default: each catalogue effect at its typical value")
-    p.add_argument("--trainers", metavar="A,B", help="(training) trainers to compare (default: sb3,batched)")
-    p.add_argument("--config", help="(training) training YAML (default configs/train/ppo.yaml)")
+    p.add_argument("--trainers", metavar="A,B", help="(training) rows to run: sb3, batched, sb3-fast, fast "
+                                                     "(default sb3,batched,fast)")
     p.add_argument("--total-timesteps", type=_whole_positive, help="(training) budget per trainer (default 3000000)")
     p.add_argument("--eval-every", type=_whole_positive, help="(training) steps between validation scores "
                                                               "(default 100000)")

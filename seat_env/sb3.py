@@ -64,9 +64,8 @@ class SB3VecEnv(VecEnv):
 
     def step_wait(self):
         stacked, rew, dones, trunc, last, info = self.step_arrays(self._actions)
-        keys = ("reward_wd", "reward_stop", "stop_contact")
-        infos = [dict(zip(keys, row)) for row in zip(info["reward_wd"].tolist(), info["reward_stop"].tolist(),
-                                                     info["stop_contact"].tolist())]
+        infos = [{"reward_wd": wd, "reward_stop": stop, "stop_contact": contact} for wd, stop, contact in
+                 zip(info["reward_wd"].tolist(), info["reward_stop"].tolist(), info["stop_contact"].tolist())]
         for i in np.flatnonzero(dones):
             infos[i]["terminal_observation"] = last[i]
             infos[i]["TimeLimit.truncated"] = bool(trunc[i])

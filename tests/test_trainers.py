@@ -106,7 +106,8 @@ def test_benchmark_training_reports_the_trainers_side_by_side(tmp_path):
 
     front = validation_front({"plant": "paper", "seeds": [32001], "duration_s": 6.0, "loads": [55.0, 90.0],
                               "rms": [1.02, 1.36, 1.91]})
-    rec = run_training_benchmark(max_steps=2048, eval_every=1024, seed=1, front=front, stop_at_front=False,
+    rec = run_training_benchmark(("sb3", "batched"), max_steps=2048, eval_every=1024, seed=1, front=front,
+                                 stop_at_front=False,
                                  progress=False, extra=["n_envs=8", "hyper.n_steps=128", "hyper.batch_size=256",
                                                         "hyper.n_epochs=2", "eval.every_steps=1000000"])
     assert [r["trainer"] for r in rec["rows"]] == ["sb3", "batched"]

@@ -1,12 +1,12 @@
-# seat-env train --algo ppo: PPO on the native vector env, CPU, one torch thread.
+# seat-env train --algo ppo: PPO on the native vector env (SB3's PPO), CPU, one torch thread.
 # Every key can be overridden on the command line: --set hyper.learning_rate=1e-4 --set env.stroke_penalty=2
-# trainer: batched = agents.batched_ppo.BatchedPPO (SB3's PPO with whole-batch rollouts and updates: the same
-# policy as SB3's PPO under the same settings, bit for bit); sb3 = SB3's own loops. Before the batched trainer
-# this config was: trainer sb3, n_envs 8, n_steps 1024, batch_size 512, n_epochs 10 (docs/training-speed.md).
+# trainer: batched = agents.batched_ppo.BatchedPPO, SB3's PPO with whole-batch rollouts and updates (the same
+# policy as trainer: sb3 under the same settings, bit for bit); ppo-fast.yaml trades learning per step for speed
+# (docs/training-speed.md).
 algo: ppo
 trainer: batched
 total_timesteps: 3000000
-n_envs: 128
+n_envs: 8
 seed: 0
 torch_threads: 1
 policy: MlpPolicy
@@ -24,9 +24,9 @@ env:                               # SeatSuspension-v0 keywords (configs/env/def
   stroke_penalty: 0.1              # ask for less stroke before the stops: a TFE-stroke trade-off
   x_soft: 0.004
 hyper:
-  n_steps: 64                      # x 128 envs: 8,192 steps per rollout, as before (8 x 1024)
-  batch_size: 2048
-  n_epochs: 5
+  n_steps: 1024
+  batch_size: 512
+  n_epochs: 10
   learning_rate: 3.0e-4
   gamma: 0.98
   gae_lambda: 0.95

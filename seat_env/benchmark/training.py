@@ -1,8 +1,9 @@
-"""``seat-env benchmark training``: the trainers side by side on one config.
+"""``seat-env benchmark training``: the PPO trainers side by side.
 
-For every trainer the project offers (:data:`TRAINERS`: SB3's PPO as configured
-before the batched trainer, the baseline row, and ``agents.batched_ppo``'s) one
-``seat-env train`` run from a fresh start, with:
+Each row (:data:`TRAINERS`: SB3's own PPO loops on ``configs/train/ppo.yaml``, the
+baseline; ``agents.batched_ppo``'s loops on the same settings; both on
+``ppo-fast.yaml``) is one ``seat-env train`` run from a fresh start, with the same
+env, reward and seed, and:
 
 - **env-steps/s end to end**: timesteps over the training's wall time (model and
   env built, every rollout, update, TensorBoard record and checkpoint; the
@@ -38,16 +39,22 @@ from .controllers import FRONT_DURATION_S, FRONT_LOADS, FRONT_RMS
 
 #: Validation excitation seeds (those of the sweeps; the benchmark seeds 31001-31002 stay unseen).
 VALIDATION_SEEDS = (32001, 32002)
-#: The trainers compared: ``--set`` overrides of ``configs/train/ppo.yaml``.
-TRAINERS: dict[str, list[str]] = {
-    "sb3": ["trainer=sb3", "n_envs=8", "torch_threads=1", "hyper.n_steps=1024", "hyper.batch_size=512",
-            "hyper.n_epochs=10", "eval.every_steps=100000"],
-    "batched": [],
+#: The rows: a training config and its ``--set`` overrides. ``sb3``: SB3's own loops on
+#: ``configs/train/ppo.yaml`` (the baseline); ``batched``: the same settings through
+#: ``agents.batched_ppo`` (the same policy, bit for bit); ``fast``: ``ppo-fast.yaml``.
+TRAINERS: dict[str, tuple[str, list[str]]] = {
+    "sb3": ("ppo", ["trainer=sb3"]),
+    "batched": ("ppo", ["trainer=batched"]),
+    "sb3-fast": ("ppo-fast", ["trainer=sb3"]),
+    "fast": ("ppo-fast", ["trainer=batched"]),
 }
 #: What each row is, for the table.
-TRAINER_NOTES = {"sb3": "SB3 PPO, 8 envs, n_steps 1024, batch 512, 10 epochs, 1 thread (the configuration "
-                        "before the batched trainer)",
-                 "batched": "agents.batched_ppo.BatchedPPO with configs/train/ppo.yaml"}
+TRAINER_NOTES = {"sb3": "SB3 PPO loops, ppo.yaml (8 envs x 1024 steps, batch 512, 10 epochs)",
+                 "batched": "BatchedPPO, ppo.yaml",
+                 "sb3-fast": "SB3 PPO loops, ppo-fast.yaml (128 envs x 64 steps, batch 2048, 5 epochs)",
+                 "fast": "BatchedPPO, ppo-fast.yaml"}
+#: The rows a plain ``seat-env benchmark training`` runs.
+DEFAULT_TRAINERS = ("sb3", "batched", "fast")
 
 
 class FrontClock(BaseCallback):
@@ -147,14 +154,15 @@ def bare_env_rate(n_envs: int, env_kwargs: dict, window_s: float = 1.0, rounds: 
     return statistics.median(rates)
 
 
-def run_trainer(name: str, front: dict, max_steps: int, eval_every: int, seed: int, config: str | None = None,
-                stop_at_front: bool = True, extra: Sequence[str] = ()) -> dict[str, Any]:
+def run_trainer(name: str, front: dict, max_steps: int, eval_every: int, seed: int, stop_at_front: bool = True,
+                extra: Sequence[str] = ()) -> dict[str, Any]:
     """One row: a fresh ``seat-env train`` of trainer ``name`` up to the first
     policy that beats ``front`` (or ``max_steps``), timed and split."""
     from .._agents import agents_module
 
     train_mod = agents_module("train")
-    overrides = [*TRAINERS[name], *extra]
+    config, own = TRAINERS[name]
+    overrides = [*own, *extra]
     cfg = train_mod.load_train_config("ppo", config, overrides)
     n_envs = int(cfg.get("n_envs", 8))
     ref_before = bare_env_rate(n_envs, dict(cfg.get("env", {})))
@@ -168,7 +176,7 @@ def run_trainer(name: str, front: dict, max_steps: int, eval_every: int, seed: i
     steps = int(clock.num_timesteps)
     sps = steps / wall
     hit = clock.front_at
-    return {"trainer": name, "note": TRAINER_NOTES.get(name, ""), "overrides": overrides, "n_envs": n_envs,
+    return {"trainer": name, "note": TRAINER_NOTES[name], "config": config, "overrides": overrides, "n_envs": n_envs,
             "timesteps": steps, "wall_s": wall, "cpu_s": cpu, "steps_per_s": sps,
             "setup_wall_s": setup_wall, "collect_wall_s": clock.collect[0],
             "update_wall_s": wall - setup_wall - clock.collect[0], "setup_cpu_s": setup_cpu,
@@ -192,12 +200,11 @@ def validation_front(progress: bool = True) -> dict[str, Any]:
                      "loads": list(FRONT_LOADS), "rms": list(FRONT_RMS)})
 
 
-def run_training_benchmark(trainers: Sequence[str] = tuple(TRAINERS), max_steps: int = 3_000_000,
-                           eval_every: int = 100_000, seed: int = 1, config: str | None = None,
-                           stop_at_front: bool = True, progress: bool = True, front: dict | None = None,
+def run_training_benchmark(trainers: Sequence[str] = DEFAULT_TRAINERS, max_steps: int = 3_000_000,
+                           eval_every: int = 100_000, seed: int = 1, stop_at_front: bool = True, progress: bool = True, front: dict | None = None,
                            extra: Sequence[str] = ()) -> dict[str, Any]:
-    """Every trainer in ``trainers`` on ``config`` (default ``configs/train/ppo.yaml``),
-    one after the other, against one validation front (``front``: one computed
+    """Every row of ``trainers`` (:data:`TRAINERS`), one after the other, each from a
+    fresh start, against one validation front (``front``: one computed
     before, e.g. a shorter one in a test). ``extra``: ``--set`` overrides for every
     row, after each trainer's own."""
     unknown = [t for t in trainers if t not in TRAINERS]
@@ -213,28 +220,28 @@ def run_training_benchmark(trainers: Sequence[str] = tuple(TRAINERS), max_steps:
 
             print(f"training {name} (up to {max_steps} steps, scored every {eval_every}) ...", file=sys.stderr,
                   flush=True)
-        rows.append(run_trainer(name, front, max_steps, eval_every, seed, config, stop_at_front, extra))
+        rows.append(run_trainer(name, front, max_steps, eval_every, seed, stop_at_front, extra))
     base = rows[0]["steps_per_s"]
     for r in rows:
         r["speedup_vs_first"] = r["steps_per_s"] / base
     return {"seed": seed, "max_steps": max_steps, "eval_every": eval_every, "validation_seeds": list(VALIDATION_SEEDS),
-            "config": config or "ppo", "rows": rows,
+            "rows": rows,
             "note": "front computed once on the validation seeds before any trainer, outside every timing; "
                     "scoring time excluded from wall and time-to-front"}
 
 
 def format_training(result: dict[str, Any]) -> str:
     """The side-by-side table of :func:`run_training_benchmark`."""
-    lines = [f"PPO trainers on configs/train/{result['config']}.yaml, seed {result['seed']}, scored every "
+    lines = [f"PPO trainers, seed {result['seed']}, scored every "
              f"{result['eval_every']} steps on validation seeds {result['validation_seeds']} (front not timed)",
-             f"{'trainer':>8} {'envs':>5} {'steps/s':>9} {'x bare env':>10} {'x first':>8} {'collect':>8} "
+             f"{'trainer':>8} {'config':>9} {'envs':>5} {'steps/s':>9} {'x bare env':>10} {'x first':>8} {'collect':>8} "
              f"{'update':>8} {'to front':>10} {'steps':>9} {'worst margin':>12}"]
     for r in result["rows"]:
         busy = r["collect_wall_s"] + r["update_wall_s"]
         ttf = "not reached" if r["time_to_front_s"] is None else f"{r['time_to_front_s']:.0f} s"
         stf = "-" if r["steps_to_front"] is None else f"{r['steps_to_front']}"
         worst = f"{r['scores'][-1]['worst_margin']:+.3f}" if r["scores"] else "-"
-        lines.append(f"{r['trainer']:>8} {r['n_envs']:>5} {r['steps_per_s']:>9.0f} {r['fraction_of_bare_env']:>10.3f} "
+        lines.append(f"{r['trainer']:>8} {r['config']:>9} {r['n_envs']:>5} {r['steps_per_s']:>9.0f} {r['fraction_of_bare_env']:>10.3f} "
                      f"{r['speedup_vs_first']:>8.2f} {100 * r['collect_wall_s'] / busy:>7.0f}% "
                      f"{100 * r['update_wall_s'] / busy:>7.0f}% {ttf:>10} {stf:>9} {worst:>12}")
     lines.append("(steps/s: timesteps over training wall time, validation scoring excluded; x bare env: over the "

@@ -1,0 +1,41 @@
+# seat-env train --algo ppo --config ppo-fast: configs/train/ppo.yaml with 128 envs x 64 steps per rollout
+# (8,192 steps, as ppo.yaml's 8 x 1024), minibatches of 2048 and 5 epochs: 4-5x less CPU per step, but less
+# learned per step (docs/training-speed.md: the front margins at 300k and 600k steps over 5 seeds).
+algo: ppo
+trainer: batched
+total_timesteps: 3000000
+n_envs: 128
+seed: 0
+torch_threads: 1
+policy: MlpPolicy
+policy_kwargs: {net_arch: [64, 64], log_std_init: -1.0}
+policy_init_action: -1.0           # start at u_min (the passive seat at 0 V), in [-1, 1] units
+rescale_actions: true              # the policy acts in [-1, 1] -> [u_min, u_max] V
+obs_scale: [2.0, 2.0, 0.01, 0.1, 0.1, 10.0]   # a_seat, a_base, x_rel, v_rel, v_abs, u_prev
+env:                               # SeatSuspension-v0 keywords (configs/env/default.yaml for the rest)
+  plant: paper
+  load_kg: [55.0, 90.0]
+  rms_ms2: [0.8, 2.0]
+  episode_s: 30.0
+  normalize_wd: true               # Wd term as -TFE^2 per step: intensities weigh alike
+  stop_penalty: 0.5
+  stroke_penalty: 0.1              # ask for less stroke before the stops: a TFE-stroke trade-off
+  x_soft: 0.004
+hyper:
+  n_steps: 64
+  batch_size: 2048
+  n_epochs: 5
+  learning_rate: 3.0e-4
+  gamma: 0.98
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  use_sde: true                    # state-dependent, time-correlated exploration (gSDE)
+  sde_sample_freq: 32
+eval:                              # periodic physical evaluation, logged to TensorBoard
+  every_steps: 100000
+  loads: [55.0, 90.0]
+  rms: [1.02, 1.36, 1.91]
+  duration_s: 30.0
+  seed: 90001
+checkpoint_every: 250000
