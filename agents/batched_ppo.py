@@ -94,13 +94,13 @@ class BatchedPPO(PPO):
         self._high = self.action_space.high.astype(np.float32)
 
     def learn(self, *args, **kwargs):
-        # torch.distributions checks every Normal's arguments unless told not to: a third of a rollout step
-        validate = torch.distributions.Distribution._validate_args
+        # torch.distributions checks every Normal's arguments unless told not to (the values are the same);
+        # torch's default, checks on unless Python runs with -O, is restored afterwards
         torch.distributions.Distribution.set_default_validate_args(False)
         try:
             return super().learn(*args, **kwargs)
         finally:
-            torch.distributions.Distribution.set_default_validate_args(validate)
+            torch.distributions.Distribution.set_default_validate_args(__debug__)
 
     # ------------------------------------------------------------------ rollout
     def collect_rollouts(self, env, callback, rollout_buffer, n_rollout_steps: int) -> bool:
