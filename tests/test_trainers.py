@@ -164,3 +164,24 @@ def test_batched_runs_log_the_same_tags_and_export_like_sb3_runs(tmp_path):
     x = episode_inputs(agent, 2000, seed=11)
     assert np.max(np.abs(OnnxPolicy(tmp_path / "onnx").act_batch(x)[:, 0] - sb3_volts(agent, x)[:, 0])) < 1e-5
     assert info["check"]["max_abs_error_v"] < 1e-5
+
+
+def test_scoring_during_training_does_not_change_the_training(tmp_path):
+    """The benchmark's scores load a policy (a network is built from torch's generator)
+    in the training process; the run must go on as if unscored."""
+    from seat_env.benchmark.training import FrontClock
+    from seat_env.sweep.validation import validation_front
+
+    front = validation_front({"plant": "paper", "seeds": [32001], "duration_s": 4.0, "loads": [55.0],
+                              "rms": [1.36]})
+    over = ["trainer=batched", "n_envs=4", "hyper.n_steps=128", "hyper.batch_size=128", "hyper.n_epochs=1",
+            "eval.every_steps=1000000", "checkpoint_every=1000000", "env.episode_s=3"]
+    finals = []
+    for every in (512, 100_000):
+        cfg = load_train_config("ppo", overrides=over)
+        clock = FrontClock(front, cfg, 2, every, stop_at_front=False)
+        rec = train("ppo", overrides=over, total_timesteps=1536, seed=2, logdir=str(tmp_path / f"e{every}"),
+                    progress=False, callbacks=[clock])
+        finals.append(PolicyAgent.load(rec["final_model"]).model.policy.state_dict())
+        assert len(clock.scores) == (3 if every == 512 else 0)
+    assert all(np.array_equal(finals[0][k].numpy(), finals[1][k].numpy()) for k in finals[0])

@@ -116,15 +116,22 @@ class FrontClock(BaseCallback):
         return not (self.stop_at_front and self.front_at is not None)
 
     def score(self, wall: float) -> dict[str, Any]:
-        """Save the policy, load it as every command does (tensors only) and score it."""
+        """Save the policy, load it as every command does (tensors only) and score it.
+        Loading builds a network, which draws from torch's generator: the generators
+        are put back afterwards, so that the training goes on as if unscored."""
+        import torch
+
         from .._agents import agents_module
         from ..sweep.validation import score
 
+        rng = torch.get_rng_state(), np.random.get_state()
         with tempfile.TemporaryDirectory(prefix="seat-env-bench-") as d:
             path = Path(d) / "policy.zip"
             agents_module("train").save_policy(self.model, path, self.cfg, self.training_env, self.num_timesteps,
                                                self.seed)
             scored = score(agents_module("policy").PolicyAgent.load(path), self.front)
+        torch.set_rng_state(rng[0])
+        np.random.set_state(rng[1])
         s = scored["summary"]
         row = {"timesteps": int(self.num_timesteps), "wall_s": wall, "beats_front": bool(s["beats_front"]),
                "worst_margin": s["worst_margin"], "points_below_front": s["points_below_front"],
