@@ -69,7 +69,7 @@ def _constant_line_margin(agent, duration_s=20.0, seed=32001):
     return p["tfe"], p["s_tx_mm"], line - p["tfe"], zero
 
 
-@pytest.mark.parametrize("trainer", ["batched", pytest.param("sb3", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("trainer", ["batched", "sb3"])
 def test_each_trainer_learns_to_beat_constant_0v_at_the_same_stroke(tmp_path, trainer):
     """From the passive seat (0 V) the policy must come out below the constant-voltage
     line at its own stroke: lower TFE than the constant voltage that uses that stroke,
