@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: demo test test-slow bench calibrate clean-venv
+.PHONY: demo test test-slow bench docs calibrate clean-venv
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,10 @@ bench: $(STAMP)
 	$(BIN)/seat-env bench speed
 	$(BIN)/seat-env bench accuracy
 	$(BIN)/seat-env benchmark paper
+
+# The documentation site (mkdocs.yml, docs/) into site/ (git-ignored); warnings are errors.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
 
 clean-venv:
 	rm -rf $(VENV)
