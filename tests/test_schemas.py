@@ -42,6 +42,18 @@ def assert_valid(doc, name: str) -> None:
     assert not found, found[:5]
 
 
+def agents_module(name: str):
+    """``agents.NAME`` wherever the agents live (the repository's ``agents/`` or ``seat_env.agents``)."""
+    import importlib
+
+    for module in (f"seat_env.agents.{name}", f"agents.{name}"):
+        try:
+            return importlib.import_module(module)
+        except ModuleNotFoundError:
+            continue
+    pytest.skip(f"no agents.{name} module in this checkout")
+
+
 def as_json(doc):
     """What a reader of the written file gets (tuples as lists, int keys as strings)."""
     return json.loads(json.dumps(doc))
@@ -282,7 +294,6 @@ def test_benchmark_paper_json_follows_the_schema(tmp_path):
 
 
 def test_benchmark_controllers_and_robustness_json_follow_the_schemas():
-    from agents.base import load_agent
     from seat_env.benchmark.controllers import run_controller_benchmark
     from seat_env.benchmark.robustness import plants_from, run_robustness
     from seat_env.params import load_params
@@ -290,8 +301,8 @@ def test_benchmark_controllers_and_robustness_json_follow_the_schemas():
     quick = dict(seeds=[31001], duration_s=4.0, loads=(55.0,), rms_values=(1.36,), progress=False)
     front = as_json(run_controller_benchmark(**quick))
     assert_valid(front, "benchmark-controllers")
-    with_policy = as_json(run_controller_benchmark(agent=load_agent("guard", load_params("paper")), **quick))
-    assert "summary" in with_policy and "policy" in with_policy["points"][0]
+    with_policy = as_json(run_controller_benchmark(policy="guard", **quick))     # an agent in the policy's place
+    assert with_policy["policy"] == "guard" and "summary" in with_policy and "policy" in with_policy["points"][0]
     assert_valid(with_policy, "benchmark-controllers")
     plants = plants_from(load_params("paper"), [], ["control_delay:delay_s=0.03"])
     one = as_json(run_robustness("skyhook", plants=plants, **quick))
@@ -338,10 +349,8 @@ def test_the_shipped_policys_contract_follows_the_schema():
     pytest.importorskip("stable_baselines3")
     if not BEST.exists():
         pytest.skip("no shipped policy in this checkout")
-    from agents.export import contract
-    from agents.policy import PolicyAgent
-
-    doc = as_json(contract(PolicyAgent.load(BEST), "0" * 64, "f" * 64))
+    contract, policy = agents_module("export").contract, agents_module("policy")
+    doc = as_json(contract(policy.PolicyAgent.load(BEST), "0" * 64, "f" * 64))
     assert_valid(doc, "policy-contract")
     bad = copy.deepcopy(doc)
     bad["contract_version"] = 2
