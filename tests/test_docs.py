@@ -124,3 +124,16 @@ def test_every_documented_command_and_option_exists():
                 if which not in page:
                     wrong.append(f"{where}: seat-env {cmd} {which}: no such choice")
     assert not wrong, sorted(set(wrong))
+
+
+def test_the_ten_lines_print_what_the_docs_say(capsys):
+    """The README's example runs as shown and prints the figures the README and the 5-minute start quote."""
+    pytest.importorskip("gymnasium")
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    start = (DOCS / "getting-started.md").read_text(encoding="utf-8")
+    code = re.search(r"## Ten lines.*?```python\n(.*?)```", readme, flags=re.S).group(1)
+    assert code in start                                            # one example, shown twice
+    exec(compile(code, "README.md", "exec"), {})
+    printed = capsys.readouterr().out.strip()
+    assert re.fullmatch(r"TFE \d\.\d{3}, s_tx \d+\.\d mm", printed)
+    assert f"prints `{printed}`" in readme and f"prints `{printed}`" in start
