@@ -1,7 +1,18 @@
 """seat-env: a semi-active seat suspension with an MR damper for control and RL.
 
 Importing the package is cheap: numba, matplotlib and torch load only when the
-parts that need them are used.
+parts that need them are used. It registers ``SeatSuspension-v0`` with Gymnasium
+(:mod:`seat_env.registration`); from another project make the env either way::
+
+    import gymnasium as gym
+    env = gym.make("seat_env:SeatSuspension-v0")   # Gymnasium imports seat_env
+
+    import seat_env
+    gym.register_envs(seat_env)
+    env = gym.make("SeatSuspension-v0")            # or gym.make_vec(..., num_envs=N)
+
+Nothing runs at interpreter start: without one of these imports Gymnasium does
+not know the env.
 """
 
 from __future__ import annotations
@@ -12,7 +23,7 @@ __version__ = "0.2.3"
 
 _LAZY = {
     "PlantParams": "seat_env.params",
-    "load_params": "seat_env.params",
+    "load_params": "seat_env.presets",
     "SeatSuspensionEnv": "seat_env.env",
     "SeatSuspensionVectorEnv": "seat_env.vector",
     "simulate": "seat_env.simulate",

@@ -26,7 +26,8 @@ from scipy import optimize
 
 from .benchmark.paper import BENCH_SEEDS, BENCH_SETUP, criteria_grid, paper_tables
 from .errors import InputError
-from .params import PlantParams, load_params, save_params
+from .params import PlantParams
+from .presets import load_params, save_params
 from .simulate import Controller
 
 CAL_SEEDS = (11, 12, 13, 14, 15, 16, 17, 18)

@@ -1,7 +1,8 @@
 """The plant's parameters: one frozen object, SI units, the spec's keys.
 
 ``PlantParams`` is the single source of every number the plant uses. It is
-loaded from a flat YAML mapping (``configs/plant/paper.yaml``), packed once
+loaded from a flat YAML mapping (``configs/plant/paper.yaml``) by
+:mod:`seat_env.presets`, packed once
 into the kernel's parameter vector (:func:`seat_env.plant.kernel.pack`) and
 passed unchanged to the simulator, the environment, the benchmarks and the
 diagnosis. Optional effects (see :mod:`seat_env.plant.effects`) are further
@@ -13,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, fields
-from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import InputError
@@ -157,82 +157,19 @@ MAX_DELAY_S = 0.5
 
 FIELD_NAMES = frozenset(f.name for f in fields(PlantParams))
 
-def preset_path(name: str) -> Path:
-    """Path of a named plant preset (``paper``, ``passive``) or of a YAML file."""
-    from .config import config_path
 
-    return config_path("plant", str(name))
-
-
-def params_from_mapping(data: Mapping[str, Any], source: str = "<mapping>", complete: bool = True,
-                        allow_out_of_range: bool = False) -> PlantParams:
-    """Plant parameters from a flat mapping of spec keys (a plant file's content).
-
-    With ``complete`` every nominal key (:data:`NOMINAL_KEYS`) must be there: a plant
-    file is never filled with defaults. Effect fields are optional; an effect's
-    value must lie within the catalogue's documented range
-    (:data:`seat_env.plant.effects.EFFECTS`) unless ``allow_out_of_range``."""
-    if not isinstance(data, Mapping):
-        raise InputError(f"{source}: expected a flat mapping of plant parameters, got {type(data).__name__}")
-    unknown = sorted(set(map(str, data)) - FIELD_NAMES)
-    if unknown:
-        shown = ", ".join(k if k.isidentifier() else repr(k) for k in unknown[:5])
-        raise InputError(f"{source}: unknown plant parameter(s): {shown[:300]}")
-    if complete:
-        missing = [k for k in NOMINAL_KEYS if k not in data]
-        if missing:
-            raise InputError(f"{source}: missing plant parameter(s) {', '.join(missing)} (a plant file holds "
-                             f"all {len(NOMINAL_KEYS)} spec keys, as configs/plant/paper.yaml does)")
-    try:
-        params = PlantParams(**{str(k): v for k, v in data.items()})
-    except InputError as exc:
-        raise InputError(f"{source}: {exc}") from None
-    check_effect_ranges(params, source, allow_out_of_range)
-    return params
+#: Names that moved to :mod:`seat_env.presets` (loading and saving plant files).
+#: Still importable from here for the modules not yet updated; the import cycle
+#: this shim makes (params -> presets -> params) is a known import-linter
+#: exception, removed with the shim.
+_MOVED_TO_PRESETS = {"preset_path": "preset_path", "params_from_mapping": "params_from_mapping",
+                     "check_effect_ranges": "check_effect_ranges", "load_params": "load_params",
+                     "save_params": "save_params", "_yaml_float": "yaml_float"}
 
 
-def check_effect_ranges(params: PlantParams, source: str = "plant", allow_out_of_range: bool = False) -> None:
-    """Refuse an effect value (one that differs from the off default) outside the
-    catalogue's documented range, unless ``allow_out_of_range``."""
-    if allow_out_of_range:
-        return
-    from .plant.effects import EFFECTS
+def __getattr__(name: str):
+    if name in _MOVED_TO_PRESETS:
+        from . import presets
 
-    off = PlantParams()
-    for effect in EFFECTS.values():
-        for p in effect.params:
-            value = getattr(params, p.key)
-            if value != getattr(off, p.key) and not p.low <= value <= p.high:
-                raise InputError(f"{source}: effect {effect.name!r}: {p.key} = {value:.6g} {p.unit} is outside "
-                                 f"its documented range {p.low:g}-{p.high:g} {p.unit} "
-                                 "(allow_out_of_range / --allow-out-of-range accepts it)")
-
-
-def load_params(name_or_path: str | Path = "paper", allow_out_of_range: bool = False) -> PlantParams:
-    """Load a preset by name (``paper``, ``passive``) or a YAML file holding every spec key."""
-    from .config import read_yaml
-
-    path = preset_path(str(name_or_path))
-    data = read_yaml(path)
-    if data is None:
-        raise InputError(f"{path}: empty plant file (a plant file holds all {len(NOMINAL_KEYS)} spec keys, "
-                         "as configs/plant/paper.yaml does)")
-    return params_from_mapping(data, str(path), allow_out_of_range=allow_out_of_range)
-
-
-def save_params(params: PlantParams, path: str | Path, header: str = "") -> None:
-    """Write the nominal keys (and any effect that is on) as a flat YAML mapping."""
-    default = PlantParams()
-    lines = [f"# {line}" for line in header.splitlines()] if header else []
-    for key, value in params.to_dict().items():
-        if key in NOMINAL_KEYS or value != getattr(default, key):
-            lines.append(f"{key}: {_yaml_float(value)}")
-    from .atomic import write_text
-
-    write_text(path, "\n".join(lines) + "\n")
-
-
-def _yaml_float(value: float) -> str:
-    if math.isinf(value):
-        return ".inf" if value > 0 else "-.inf"
-    return repr(float(value))
+        return getattr(presets, _MOVED_TO_PRESETS[name])
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib's pyplot on the Agg backend (no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -16,7 +17,7 @@ def _pyplot():
 
 def render_signals(history: np.ndarray, dt: float, names, which, title: str = "") -> np.ndarray:
     """An RGB image (H x W x 3, uint8) of the chosen observation columns over time."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(len(which), 1, figsize=(6.4, 4.8), dpi=80, sharex=True)
     t = np.arange(history.shape[0]) * dt
     for ax, j in zip(np.atleast_1d(axes), which):

@@ -1,23 +1,23 @@
-"""Gymnasium registration of seat-env's environments (string entry points only).
+"""Gymnasium registration of seat-env's environments.
 
-Version history of ``SeatSuspension``:
+:func:`register_envs` registers ``SeatSuspension-v0`` (string entry points only,
+so numba loads when an env is made, not when it is registered) with
+``max_episode_steps`` of one 30 s episode at the 100 Hz control rate, and the
+native vector env (:class:`seat_env.vector.SeatSuspensionVectorEnv`) as its
+``vector_entry_point``. ``import seat_env`` calls it; there is no interpreter-start
+hook. The two documented ways to make the env from another project::
 
-- ``v0``: damper voltage action in volts, six sensor observations, reward
-  ``-(mean Wd-weighted a_seat^2) - stop penalty``; 100 Hz control, 30 s episodes.
-  seat-env 0.2: one RK4 step per 1 kHz sample (was two), contact crossings split,
-  free play and compliant mounts at >= 2 kHz; TFE and s_tx move by < 1e-4 relative
-  (``seat-env bench accuracy``), the interface is unchanged.
-  seat-env 0.2.1: the excitation's fade-in is one real matrix product (the same
-  signals to 4e-16 relative, so episodes are not bit-identical to 0.2.0's); the
-  plant's arithmetic is unchanged bit for bit.
-  seat-env 0.2.2: the fade-in's product and the RMS scaling in a fixed summation
-  order (no BLAS; the signals move by < 4e-15 of their peak), and each control step
-  starts from the derivative the last one ended with instead of re-evaluating it
-  (a replay of a closed-loop run now equals it bit for bit). Measured against
-  0.2.1: the rewards of a 30 s episode with 2 mm free play by <= 5e-10 relative,
-  the TFE of a 60 s sky-hook run by 3e-14. The interface is unchanged.
-  seat-env 0.2.3: speed only (the vector env's threads share its sub-envs in
-  chunks); every observation, reward and excitation equals 0.2.2's bit for bit.
+    import gymnasium as gym
+    env = gym.make("seat_env:SeatSuspension-v0")     # Gymnasium imports seat_env first
+
+    import seat_env
+    gym.register_envs(seat_env)                      # a no-op that keeps the import
+    env = gym.make("SeatSuspension-v0")
+    venv = gym.make_vec("SeatSuspension-v0", num_envs=8)
+
+``SeatSuspension-v0``: the damper voltage action in volts, six sensor
+observations (:mod:`seat_env.sensors`), reward ``-(mean Wd-weighted a_seat^2) -
+stop penalty`` (:mod:`seat_env.rewards`); 100 Hz control, 30 s episodes.
 """
 
 ENV_ID = "SeatSuspension-v0"

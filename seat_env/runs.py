@@ -27,8 +27,9 @@ import numpy as np
 
 from . import sanity
 from .atomic import temp_beside
+from .csvtable import MemoryCheck, Table, read_table, show
 from .errors import RunFormatError
-from .memory import check_memory, format_size
+from .memory import format_size
 
 REQUIRED = ("t", "a_base", "a_seat", "x_rel", "u")
 OPTIONAL = ("i", "f_damper", "v_rel", "v_abs")
@@ -46,8 +47,6 @@ SI_LIMITS = {"x_rel": 0.5, "a_base": 500.0, "a_seat": 500.0, "u": 100.0, "i": 50
 NOISE_SPLIT_HZ, NOISE_RATIO = 40.0, 0.25
 #: Peak memory of reading a run, as a multiple of its CSV's size (measured: 2-3x; stated bound).
 READ_MEMORY_FACTOR = 4.0
-#: Bytes of the file read before parsing, to refuse binary files at once.
-_HEAD_BYTES = 1 << 16
 
 
 class RunWarning(UserWarning):
@@ -158,12 +157,12 @@ def read_run(path: str | os.PathLike) -> MeasuredRun:
     with _folder_lock(stem.parent, shared=True):  # both halves from one writer
         csv_path, json_path = _pair(path)
         meta = _read_sidecar(json_path)
-        names, data = _read_csv(csv_path)
-    cols = {n: data[:, j] for j, n in enumerate(names)}
+        table = _read_csv(csv_path)
+    cols = {n: table.data[:, j] for j, n in enumerate(table.columns)}
     run = MeasuredRun(name=run_stem(csv_path).name, t=cols["t"], a_base=cols["a_base"], a_seat=cols["a_seat"],
                       x_rel=cols["x_rel"], u=cols["u"], meta=meta,
                       extra={n: c for n, c in cols.items() if n not in REQUIRED}, source=str(csv_path))
-    _check_signals(run, str(csv_path), lambda row: f"line {_line_of_row(csv_path, row)}")
+    _check_signals(run, str(csv_path), lambda row: f"line {table.line_of_row(row)}")
     return run
 
 
@@ -219,123 +218,25 @@ def check_meta(meta: Any, where: str) -> None:
         _fail(f"{where}: field 'excitation' must be an object")
 
 
-def _show(val: Any, limit: int = 60) -> str:
-    """A value for a one-line message: short, numbers as plain numbers."""
-    if isinstance(val, (float, np.floating)):
-        text = f"{float(val):.6g}"
-    elif isinstance(val, (np.integer,)):
-        text = str(int(val))
-    else:
-        text = repr(val)
-    text = text.replace("\n", " ").replace("\r", " ")
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+_show = show
 
 
-def _unquote(name: str) -> str:
-    return name[1:-1].strip() if len(name) >= 2 and name[0] == name[-1] == '"' else name
+def _require_columns(path: Path):
+    """The header check of a run's CSV: every required column is there (all are read)."""
+    def select(names: list[str], line_no: int) -> None:
+        missing = [n for n in REQUIRED if n not in names]
+        if missing:
+            _fail(f"{path}: line {line_no}: missing required column {missing[0]!r} (need {', '.join(REQUIRED)})")
+        return None
+
+    return select
 
 
-def _strip_comment(line: str) -> str:
-    return line.split("#", 1)[0]
-
-
-def _data_lines(path: Path) -> Iterator[tuple[int, str]]:
-    """(line number, text) of each data row, as the parser sees them: the header,
-    blank lines and ``#`` comments are skipped; streamed, never all in memory."""
-    with open(path, encoding="utf-8-sig", newline=None) as fh:
-        next(fh, None)
-        for no, line in enumerate(fh, start=2):
-            body = _strip_comment(line)
-            if body.strip():
-                yield no, body
-
-
-def _line_of_row(path: Path, row: int) -> int:
-    for k, (no, _) in enumerate(_data_lines(path)):
-        if k == row:
-            return no
-    return row + 2
-
-
-def _cell(path: Path, row: int, col: int) -> str:
-    for k, (_, body) in enumerate(_data_lines(path)):
-        if k == row:
-            cells = body.split(",")
-            return cells[col].strip() if col < len(cells) else ""
-    return "?"
-
-
-def _read_header(path: Path) -> list[str]:
-    with open(path, "rb") as fh:
-        head = fh.read(_HEAD_BYTES)
-    if b"\x00" in head:
-        _fail(f"{path}: not a text file (it holds NUL bytes)")
-    text = head.decode("utf-8", errors="replace").lstrip("\ufeff")
-    if not text.strip():
-        _fail(f"{path}: line 1: empty file, expected a header of column names")
-    first = re.split(r"\r\n|\r|\n", text, maxsplit=1)[0]
-    if len(first) >= _HEAD_BYTES - 4 and not re.search(r"[\r\n]", text):
-        _fail(f"{path}: line 1: no end of line in the first {_HEAD_BYTES // 1024} KiB; not a CSV of samples")
-    if "\ufffd" in first:
-        _fail(f"{path}: line 1: not UTF-8 text")
-    if not first.strip():
-        _fail(f"{path}: line 1: empty line, expected a header of column names")
-    if "," not in first:
-        for sep, what in ((";", "';'"), ("\t", "tabs")):
-            if sep in first:
-                _fail(f"{path}: line 1: columns are separated by {what}; the contract wants ',' between "
-                      "values and '.' as the decimal point (a spreadsheet's regional export?)")
-    names = [_unquote(c.strip()) for c in first.split(",")]
-    if any(not n for n in names):
-        _fail(f"{path}: line 1: empty column name in the header")
-    dup = sorted({n for n in names if names.count(n) > 1})
-    if dup:
-        _fail(f"{path}: line 1: column {dup[0]!r} appears more than once")
-    missing = [n for n in REQUIRED if n not in names]
-    if missing:
-        _fail(f"{path}: line 1: missing required column {missing[0]!r} (need {', '.join(REQUIRED)})")
-    return names
-
-
-def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
-    size = path.stat().st_size
-    check_memory(READ_MEMORY_FACTOR * size, f"{path}: reading this {format_size(size)} run",
-                 "split the run into shorter files")
-    names = _read_header(path)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # numpy's "input contained no data"
-        try:
-            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, encoding="utf-8-sig",
-                              comments="#", dtype=float)
-        except UnicodeDecodeError:
-            _fail(f"{path}: not UTF-8 text")
-        except ValueError:
-            _locate_bad_cell(path, names)
-            raise  # pragma: no cover - _locate_bad_cell always raises
-    if data.shape[0] == 0:
-        _fail(f"{path}: no data rows below the header")
-    if data.shape[1] != len(names):
-        _locate_bad_cell(path, names)
-    bad = ~np.isfinite(data)
-    if bad.any():
-        r, c = np.argwhere(bad)[0]
-        _fail(f"{path}: line {_line_of_row(path, int(r))}: column {names[c]!r}: value "
-              f"{_show(_cell(path, int(r), int(c)))} is not finite")
-    return names, data
-
-
-def _locate_bad_cell(path: Path, names: list[str]) -> None:
-    for no, body in _data_lines(path):
-        cells = body.split(",")
-        if len(cells) != len(names):
-            _fail(f"{path}: line {no}: {len(cells)} values for {len(names)} columns")
-        for name, cell in zip(names, cells):
-            try:
-                float(cell)
-            except ValueError:
-                hint = " (a decimal comma?)" if re.fullmatch(r"\s*[-+]?\d+,\d+\s*", cell) else ""
-                _fail(f"{path}: line {no}: column {name!r}: value {_show(cell.strip())} is not a number{hint}")
-    _fail(f"{path}: could not be read as numbers")
+def _read_csv(path: Path) -> Table:
+    """A run's samples (:func:`seat_env.csvtable.read_table`), every column."""
+    memory = MemoryCheck(READ_MEMORY_FACTOR, lambda size: f"{path}: reading this {size} run",
+                         "split the run into shorter files")
+    return read_table(path, memory, select=_require_columns(path), error=RunFormatError)
 
 
 def _check_signals(run: MeasuredRun, where: str, locate: Callable[[int], str]) -> None:

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from agents import ConstantVoltageAgent, SkyHookAgent, StrokeGuardAgent, load_agent
-from agents.evaluate import excitation_seed_for, run_episode
+from seat_env.agents import ConstantVoltageAgent, SkyHookAgent, StrokeGuardAgent, load_agent
+from seat_env.agents.evaluate import excitation_seed_for, run_episode
 from seat_env.env import SeatSuspensionEnv
 from seat_env.excitation import white_noise
 from seat_env.plant.effects import apply_effects

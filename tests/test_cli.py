@@ -115,7 +115,7 @@ def test_calibrate_runs_and_writes_a_preset(tmp_path):
     res = run_cli("calibrate", "--target", "passive", "--out", str(out), "--seeds", "21", "--duration", "20",
                   "--maxiter", "4")
     assert res.returncode == 0, res.stderr
-    from seat_env.params import load_params
+    from seat_env.presets import load_params
 
     p = load_params(str(out))
     assert p.a1 == 0 and "calibrated by" in out.read_text()

@@ -1,4 +1,4 @@
-"""``fit-damper``: identification of the paper's MR-damper model (seat_env.damper_fit)."""
+"""``fit-damper``: identification of the paper's MR-damper model (seat_env.damper)."""
 
 from __future__ import annotations
 
@@ -11,8 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from seat_env import damper_fit as DF
-from seat_env.damper_models import paper_force, paper_states
+from seat_env.cli import fit_damper as CLI
+from seat_env.damper import data as DD
+from seat_env.damper import fit as DF
+from seat_env.damper import output as DO
+from seat_env.damper.kernels import paper_force, paper_states
+from seat_env.damper.signals import Signals, nrmse
 from seat_env.errors import InputError
 from seat_env.plant import kernel as K
 
@@ -92,7 +96,7 @@ def ns(**kw) -> argparse.Namespace:
 
 def test_synthetic_paper_model_is_recovered(synth_csv, tmp_path, capsys):
     out = tmp_path / "fit.json"
-    rc = DF.cmd_fit_damper(ns(file=str(synth_csv), x="xcm:cm", v="vmm:mm/s", u="volt", force="F_kN:kN",
+    rc = CLI.run(ns(file=str(synth_csv), x="xcm:cm", v="vmm:mm/s", u="volt", force="F_kN:kN",
                               model="paper", json=str(out), quiet=True))
     assert rc == 0
     res = json.loads(out.read_text())
@@ -110,13 +114,13 @@ def test_synthetic_paper_model_is_recovered(synth_csv, tmp_path, capsys):
 
 
 def test_synthetic_spencer_model_is_recovered():
-    from seat_env.damper_models import NOUT, SPENCER_NL, spencer_1997_start, spencer_sim
+    from seat_env.damper.kernels import NOUT, SPENCER_NL, spencer_1997_start, spencer_sim
 
     t, x, v, u, _ = synthetic(n=20000)
     true = spencer_1997_start()
     true.update(n=1.5, r=0.3, eta_up=300.0, eta_down=80.0, c1c=2000.0, ac=30.0, delay=1.0, skew=0.5, lam=3000.0)
-    rec = DF.DamperRecord("synthetic", 1.0 / FS, x, v, u, np.zeros_like(x))
-    s = DF._Signals.of(rec)
+    rec = DD.DamperRecord("synthetic", 1.0 / FS, x, v, u, np.zeros_like(x))
+    s = Signals.of(rec)
     out = np.empty((s.n, NOUT))
     assert spencer_sim(s.x, s.v, s.vc, s.a, s.u, np.array([true[k] for k in SPENCER_NL]), s.h, out)
     F = out[:, 0] + 500.0 * out[:, 1] - 20.0
@@ -131,27 +135,27 @@ def test_synthetic_spencer_model_is_recovered():
 
 def test_fit_record_on_arrays_and_plot(tmp_path):
     t, x, v, u, F = synthetic(n=12000, seed=5)
-    rec = DF.DamperRecord("synthetic", 1.0 / FS, x, v, u, F)
+    rec = DD.DamperRecord("synthetic", 1.0 / FS, x, v, u, F)
     res = DF.fit_record(rec, holdout=0.25, model="paper", quick=True)
     assert res["n_fit"] == 9000 and res["n_holdout"] == 3000
     assert res["nrmse_holdout"] < 0.02
     assert set(res["models"]) == {"baseline", "paper"}
     png = tmp_path / "fit.png"
-    DF.plot_fit(png, rec, res)
+    DO.plot_fit(png, rec, res)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_nrmse_definition():
     m = np.array([1.0, 2.0, 3.0, 4.0])
-    assert DF.nrmse(m, m) == 0.0
-    assert DF.nrmse(np.full(4, m.mean()), m) == pytest.approx(1.0)
+    assert nrmse(m, m) == 0.0
+    assert nrmse(np.full(4, m.mean()), m) == pytest.approx(1.0)
 
 
 def test_parser_registers_the_command():
     ap = argparse.ArgumentParser(prog="seat-env")
-    DF.add_parser(ap.add_subparsers(dest="command"))
+    CLI.add_parser(ap.add_subparsers(dest="command"))
     a = ap.parse_args(["fit-damper", "f.csv.gz", "--x", "D:cm", "--v", "V:cm/s", "--u", "Y", "--force", "F"])
-    assert a.func is DF.cmd_fit_damper
+    assert a.func is CLI.run
     assert (a.file, a.x, a.v, a.u, a.force, a.holdout, a.model) == ("f.csv.gz", "D:cm", "V:cm/s", "Y", "F", 0.3,
                                                                      "best")
     assert a.json is None and a.plot is None and a.fs is None and a.t_col is None
@@ -184,7 +188,7 @@ def _refused(tmp_path, file, match, **kw):
     args = dict(file=str(file), x="x:cm", v="v:cm/s", u="u", force="F", json=str(out), plot=str(png), quiet=True)
     args.update(kw)
     with pytest.raises(InputError, match=match) as ei:
-        DF.cmd_fit_damper(ns(**args))
+        CLI.run(ns(**args))
     msg = str(ei.value)
     assert "\n" not in msg and msg.strip() == msg and len(msg) < 300
     assert not out.exists() and not png.exists() and not (tmp_path / "out").exists()
@@ -210,7 +214,7 @@ def test_refuses_nan(small, tmp_path):
     t, x, v, u, F = synthetic(n=2000, seed=7)
     F = F.copy()
     F[500] = np.nan
-    _refused(tmp_path, small(F=F), r"line 502: column 'F': value 'nan' is not a finite number")
+    _refused(tmp_path, small(F=F), r"line 502: column 'F': value 'nan' is not finite")
 
 
 def test_refuses_non_numeric(small, tmp_path):
@@ -252,11 +256,11 @@ def test_refuses_bad_options(small, tmp_path):
     _refused(tmp_path, f, r"--plot writes PNG", plot=str(tmp_path / "out" / "fit.pdf"))
     _refused(tmp_path, tmp_path / "absent.csv", r"absent.csv: no such file")
     (tmp_path / "bin.csv").write_bytes(b"\xff\xfe\x00garbage")
-    _refused(tmp_path, tmp_path / "bin.csv", r"not a text \(CSV\) file")
+    _refused(tmp_path, tmp_path / "bin.csv", r"not a text file")
 
 
 def test_file_without_time_column_uses_fs(small, tmp_path):
-    rec = DF.read_damper_csv(small(t=None), "x:cm", "v:cm/s", "u", "F", fs=FS)
+    rec = DD.read_damper_csv(small(t=None), "x:cm", "v:cm/s", "u", "F", fs=FS)
     assert rec.h == pytest.approx(1.0 / FS) and rec.n == 2000
     assert rec.columns == {"x": "x:cm", "v": "v:cm/s", "u": "u:V", "force": "F:N"}
 
@@ -276,7 +280,7 @@ def test_dyke_record_holdout(tmp_path):
     smaller iteration budget; the same full-rate record) keeps this under a
     minute; ``test_dyke_record_cli_default`` runs the command's own budget."""
     out = tmp_path / "dyke.json"
-    rc = DF.cmd_fit_damper(ns(file=str(_dyke()), x="D:cm", v="V:cm/s", u="Y", force="F", json=str(out),
+    rc = CLI.run(ns(file=str(_dyke()), x="D:cm", v="V:cm/s", u="Y", force="F", json=str(out),
                               quiet=True, quick=True))
     assert rc == 0
     res = json.loads(out.read_text())
@@ -292,7 +296,7 @@ def test_dyke_record_holdout(tmp_path):
 @pytest.mark.slow
 def test_dyke_record_cli_default(tmp_path):
     out = tmp_path / "dyke.json"
-    assert DF.cmd_fit_damper(ns(file=str(_dyke()), x="D:cm", v="V:cm/s", u="Y", force="F", json=str(out),
+    assert CLI.run(ns(file=str(_dyke()), x="D:cm", v="V:cm/s", u="Y", force="F", json=str(out),
                                 plot=str(tmp_path / "dyke.png"), quiet=True)) == 0
     res = json.loads(out.read_text())
     assert res["nrmse_holdout"] <= 0.12 and res["beats_baseline"]

@@ -15,7 +15,7 @@ import pytest
 
 from seat_env import metrics
 from seat_env.diagnosis import fit, gap, noise, run_diagnosis, where
-from seat_env.diagnosis.cli import add_parser, cmd_diagnose, main
+from seat_env.cli.diagnose import add_parser, cmd_diagnose, main
 from seat_env.diagnosis.runs_study import self_split
 from seat_env.diagnosis.summary import read_table
 from seat_env.errors import InputError

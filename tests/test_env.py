@@ -40,14 +40,6 @@ def test_registration_and_time_limit():
     assert steps == 3000
 
 
-def test_make_works_from_another_project_without_importing_seat_env(tmp_path):
-    code = ("import gymnasium as gym; env = gym.make('SeatSuspension-v0'); o, _ = env.reset(seed=1); "
-            "print(env.unwrapped.__class__.__name__, o.shape)")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
-    assert res.returncode == 0, res.stderr
-    assert "SeatSuspensionEnv (6,)" in res.stdout
-
-
 def rollout(env, seed, n, actions):
     obs, info = env.reset(seed=seed)
     out = [obs]

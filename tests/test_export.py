@@ -11,15 +11,15 @@ pytest.importorskip("stable_baselines3")
 pytest.importorskip("onnxruntime")
 pytest.importorskip("onnxscript")
 
-from agents.export import episode_inputs, export_policy, sb3_volts  # noqa: E402
-from agents.policy import PolicyAgent  # noqa: E402
+from seat_env.agents.export import episode_inputs, export_policy, sb3_volts  # noqa: E402
+from seat_env.agents.policy import PolicyAgent  # noqa: E402
 from seat_env.cli import main  # noqa: E402
 from seat_env.deploy import OnnxPolicy  # noqa: E402
 from seat_env.errors import InputError  # noqa: E402
 
 from conftest import ROOT  # noqa: E402
 
-BEST = ROOT / "agents" / "pretrained" / "best.zip"
+BEST = ROOT / "seat_env" / "agents" / "pretrained" / "best.zip"
 pytestmark = pytest.mark.skipif(not BEST.exists(), reason="no shipped policy in this checkout")
 
 
@@ -81,7 +81,7 @@ def test_frame_stacked_policy_exports_with_its_history(tmp_path):
     import gymnasium as gym
     from stable_baselines3 import PPO
 
-    from agents.policy import model_description, write_metadata
+    from seat_env.agents.policy import model_description, write_metadata
 
     class Spaces(gym.Env):
         observation_space = gym.spaces.Box(-np.inf, np.inf, (18,), np.float32)

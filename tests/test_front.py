@@ -8,7 +8,7 @@ from seat_env.benchmark.controllers import front_at, front_or_edge
 
 from conftest import ROOT, run_cli
 
-BEST = ROOT / "agents" / "pretrained" / "best.zip"
+BEST = ROOT / "seat_env" / "agents" / "pretrained" / "best.zip"
 
 
 def test_front_is_the_lowest_tfe_with_no_more_stroke():

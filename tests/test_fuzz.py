@@ -19,7 +19,8 @@ from hypothesis import strategies as st
 
 from seat_env.env import SeatSuspensionEnv
 from seat_env.errors import InputError
-from seat_env.params import NOMINAL_KEYS, load_params
+from seat_env.params import NOMINAL_KEYS
+from seat_env.presets import load_params
 from seat_env.runs import read_run, write_run
 
 FAST = settings(max_examples=25, deadline=None, database=None, derandomize=True,

@@ -4,7 +4,8 @@ import pytest
 import yaml
 
 from seat_env.errors import InputError
-from seat_env.params import NOMINAL_KEYS, TABLE1, PlantParams, load_params, params_from_mapping, save_params
+from seat_env.params import NOMINAL_KEYS, TABLE1, PlantParams
+from seat_env.presets import load_params, params_from_mapping, save_params
 from seat_env.config import config_path
 
 

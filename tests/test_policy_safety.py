@@ -15,7 +15,7 @@ from seat_env.cli import main  # noqa: E402
 
 from conftest import ROOT  # noqa: E402
 
-BEST = ROOT / "agents" / "pretrained" / "best.zip"
+BEST = ROOT / "seat_env" / "agents" / "pretrained" / "best.zip"
 pytestmark = pytest.mark.skipif(not BEST.exists(), reason="no shipped policy in this checkout")
 
 
@@ -116,7 +116,7 @@ def test_no_command_runs_code_from_a_policy_file(crafted, tmp_path, capsys, comm
 
 
 def test_metadata_without_the_network_is_refused(tmp_path):
-    from agents.policy import PolicyAgent
+    from seat_env.agents.policy import PolicyAgent
     from seat_env.errors import InputError
 
     meta = json.loads(zipfile.ZipFile(BEST).read("seat_env.json"))
@@ -133,7 +133,7 @@ def test_metadata_without_the_network_is_refused(tmp_path):
 def test_resuming_a_run_never_runs_code_from_its_checkpoint(crafted, tmp_path, capsys):
     """``train --resume`` builds the model from the run's config and reads the
     checkpoint's tensors only (SB3's set_parameters, weights_only)."""
-    from agents.train import RUN_FILE, load_train_config
+    from seat_env.agents.training import RUN_FILE, load_train_config
 
     marker, z = crafted
     cfg = load_train_config("ppo", None, ["hyper.n_steps=64", "hyper.batch_size=64", "hyper.n_epochs=1",

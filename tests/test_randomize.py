@@ -79,7 +79,7 @@ def test_set_overrides_give_the_nested_form():
 
 def test_a_set_override_of_a_randomized_parameter_replaces_or_merges_the_configs_entry():
     pytest.importorskip("stable_baselines3")
-    from agents.train import load_train_config
+    from seat_env.agents.training import load_train_config
 
     cfg = load_train_config("ppo", "ppo-robust", ["env.randomize.control_delay.delay_s=[0.0,0.02]",
                                                   "env.randomize.mount_compliance.k_mount.high=1.0e5"])

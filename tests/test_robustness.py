@@ -11,7 +11,7 @@ from seat_env.plant.effects import EFFECTS
 
 from conftest import ROOT
 
-BEST = ROOT / "agents" / "pretrained" / "best.zip"
+BEST = ROOT / "seat_env" / "agents" / "pretrained" / "best.zip"
 QUICK = dict(seeds=[31001], duration_s=3.0, loads=(90.0,), rms_values=(1.36,), progress=False)
 
 
@@ -66,19 +66,19 @@ def test_benchmark_robustness_cli(tmp_path, capsys):
 
 
 def test_model_card_has_the_robustness_table():
-    from agents.model_card import robustness_section
+    from seat_env.agents.model_card import robustness_section
 
     rows = [{"plant": pl, "load_kg": m, "rms_ms2": r, "margin": 0.02 if pl == "nominal" else -0.02}
             for pl in ("nominal", "control_delay delay_s=0.03") for m in (55.0, 90.0) for r in (1.02, 1.91)]
     res = {"seeds": [41001], "duration_s": 60.0, "win_margin": 0.005, "loss_margin": 0.01, "rows": rows,
            "plants": [{"plant": "nominal", **verdict([0.02] * 4)},
                       {"plant": "control_delay delay_s=0.03", **verdict([-0.02] * 4)}]}
-    text = "\n".join(robustness_section(res, "agents/pretrained/robust.zip"))
+    text = "\n".join(robustness_section(res, "seat_env/agents/pretrained/robust.zip"))
     assert "| nominal | +0.020 | +0.020 | +0.020 | +0.020 | 4/4 | +0.020 | meets |" in text
     assert "**fails**" in text and "met on 1 of 2 plants" in text
 
 
-ROBUST = ROOT / "agents" / "pretrained" / "robust.zip"
+ROBUST = ROOT / "seat_env" / "agents" / "pretrained" / "robust.zip"
 
 
 @pytest.mark.skipif(not ROBUST.exists(), reason="no shipped robust policy in this checkout")
@@ -86,7 +86,7 @@ def test_the_robust_policy_is_randomised_and_beats_the_front_with_a_delay(paper)
     """The README's table in small: with a 40 ms delay, at 90 kg and 1.36 m/s^2 below the front
     recomputed on that plant (+0.031 over two 120 s seeds, +0.009 on this 30 s one)."""
     pytest.importorskip("stable_baselines3")
-    from agents.policy import read_metadata
+    from seat_env.agents.policy import read_metadata
     from seat_env.benchmark.robustness import run_robustness
 
     meta = read_metadata(ROBUST)

@@ -209,7 +209,7 @@ def test_memory_budget_refuses_in_one_line_naming_the_option(runs_dir, monkeypat
 
 @pytest.mark.parametrize("argv, words", [
     (["benchmark", "controllers", "--duration", "1e6"], "--duration"),
-    (["benchmark", "robustness", "--policy", "agents/pretrained/best.zip", "--duration", "1e6"], "--duration"),
+    (["benchmark", "robustness", "--policy", "seat_env/agents/pretrained/best.zip", "--duration", "1e6"], "--duration"),
     (["train", "--algo", "ppo", "--n-envs", "100000000", "--no-progress"], "--n-envs"),
 ])
 def test_commands_estimate_their_memory_before_allocating(argv, words, tmp_path, capsys):

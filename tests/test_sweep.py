@@ -155,11 +155,11 @@ def test_shipped_seed_study_config_is_the_ppo_setting_with_five_seeds():
 
 
 def test_validation_scoring_matches_the_front_benchmark():
-    from agents.policy import PolicyAgent
+    from seat_env.agents.policy import PolicyAgent
     from seat_env.benchmark.controllers import run_controller_benchmark
     from seat_env.sweep.validation import score
 
-    zip_ = str(ROOT / "agents" / "pretrained" / "best.zip")
+    zip_ = str(ROOT / "seat_env" / "agents" / "pretrained" / "best.zip")
     ref = run_controller_benchmark(policy=zip_, seeds=[32001, 32002], duration_s=8.0, loads=[90.0],
                                    rms_values=[1.02, 1.91], progress=False)
     front = {**ref, "points": [{k: v for k, v in p.items() if k != "policy"} for p in ref["points"]]}
@@ -174,7 +174,7 @@ def test_validation_scoring_matches_the_front_benchmark():
 def test_train_continues_from_a_saved_model_and_runs_extra_callbacks(tmp_path):
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from agents.train import train
+    from seat_env.agents.training import train
 
     seen = []
 
@@ -215,7 +215,7 @@ def test_two_trial_sweep_end_to_end(tmp_path):
     assert best["worst_margin"] == max(t["worst_margin"] for t in record["trials"])
     assert json.loads((out / "front.json").read_text())["seeds"] == [32001, 32002]
     assert "Model card" in (out / "best.md").read_text()
-    from agents.policy import PolicyAgent
+    from seat_env.agents.policy import PolicyAgent
     from seat_env.sweep.validation import score
 
     scored = score(PolicyAgent.load(out / "best.zip"), json.loads((out / "front.json").read_text()))

@@ -7,8 +7,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from agents.policy import PolicyAgent, read_metadata  # noqa: E402
-from agents.train import train  # noqa: E402
+from seat_env.agents.policy import PolicyAgent, read_metadata  # noqa: E402
+from seat_env.agents.training import train  # noqa: E402
 from seat_env.errors import InputError  # noqa: E402
 
 from conftest import run_cli  # noqa: E402
@@ -105,15 +105,15 @@ def test_a_longer_frame_stack_starts_as_the_warm_start_policy(tmp_path):
     weights on the newest frame, zeros on the older ones (no learning here: lr 0)."""
     import gymnasium as gym
 
-    from agents.policy import widen_frames
+    from seat_env.agents.policy import widen_frames
 
     train("ppo", overrides=SHORT + ["frame_stack=3", "hyper.n_steps=64", "hyper.batch_size=64", "hyper.n_epochs=1",
                                     "hyper.learning_rate=0.0"],
           total_timesteps=128, n_envs=2, seed=3, logdir=str(tmp_path / "fs3"), progress=False,
-          warm_start="agents/pretrained/best.zip")
+          warm_start="seat_env/agents/pretrained/best.zip")
     assert read_metadata(tmp_path / "fs3" / "final.zip")["frame_stack"] == 3
     wide = PolicyAgent.load(tmp_path / "fs3" / "final.zip")
-    base = PolicyAgent.load("agents/pretrained/best.zip")
+    base = PolicyAgent.load("seat_env/agents/pretrained/best.zip")
     env = gym.make("SeatSuspension-v0", episode_s=3.0).unwrapped
     obs, _ = env.reset(seed=7, options={"load_kg": 90.0, "rms_ms2": 1.91})
     u_base, u_wide = [], []

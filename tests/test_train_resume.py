@@ -11,8 +11,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from agents.policy import read_metadata  # noqa: E402
-from agents.train import train  # noqa: E402
+from seat_env.agents.policy import read_metadata  # noqa: E402
+from seat_env.agents.training import train  # noqa: E402
 from seat_env.errors import InputError  # noqa: E402
 
 SHORT = ["eval.every_steps=512", "eval.duration_s=3", "eval.loads=[55.0]", "eval.rms=[1.36]",

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..excitation import white_noise_batch
 from ..memory import BATCH_BYTES_PER_SAMPLE, check_memory
-from ..params import load_params
+from ..presets import load_params
 from ..simulate import Controller, Setup, rollout_criteria
 
 FRONT_LOADS = (55.0, 90.0)
@@ -64,7 +64,17 @@ def front_or_edge(points: list[dict], s_tx: float, kinds: Sequence[str]) -> tupl
     return edge["tfe"], True
 
 
-def _episode_excitations(env_kwargs: dict, rms_values, seeds) -> tuple[dict, float]:
+def check_front_memory(params, seeds: Sequence[int], duration_s: float, rms_values: Sequence[float],
+                       extra_rows: int = 0, what: str = "benchmark") -> None:
+    """Refuse, before allocating, a front whose batched runs (every swept controller
+    and the policy's excitations, per seed, plus ``extra_rows``) pass the memory budget."""
+    rows = len(classical_sweep(params)) * len(seeds) + len(rms_values) * len(seeds) + extra_rows
+    check_memory(rows * (duration_s * 1000.0 + 1) * BATCH_BYTES_PER_SAMPLE,
+                 f"{what}: {len(seeds)} seeds x {duration_s:g} s ({rows} runs batched per point)",
+                 "shorten --duration or give fewer --seeds")
+
+
+def episode_excitations(env_kwargs: dict, rms_values, seeds) -> tuple[dict, float]:
     from ..env import SeatSuspensionEnv
 
     env = SeatSuspensionEnv(**env_kwargs)
@@ -99,22 +109,18 @@ def run_controller_benchmark(policy: str | None = None, plant: str = "paper", se
     """The front at every load x intensity. ``plant`` is the model preset the
     controllers read; ``truth`` (PlantParams, default: the preset) is the plant they
     are simulated on. ``agent``: an already loaded policy instead of ``policy``."""
-    from .._agents import agents_module
-
-    run_episode = agents_module("evaluate").run_episode
+    from ..agents.evaluate import run_episode
+    from ..agents.registry import load_agent
 
     seeds = list(seeds or FRONT_SEEDS)
     duration_s = float(duration_s or FRONT_DURATION_S)
     params = load_params(plant)
-    rows = len(classical_sweep(params)) * len(seeds) + len(rms_values) * len(seeds)
-    check_memory(rows * (duration_s * 1000.0 + 1) * BATCH_BYTES_PER_SAMPLE,
-                 f"benchmark: {len(seeds)} seeds x {duration_s:g} s ({rows} runs batched per point)",
-                 "shorten --duration or give fewer --seeds")
+    check_front_memory(params, seeds, duration_s, rms_values)
     sim = params if truth is None else truth
     if agent is None and policy:
-        agent = agents_module("base").load_agent(policy, params)
+        agent = load_agent(policy, params)
     env_kwargs = {"plant": sim, "episode_s": duration_s}
-    exc, control_hz = _episode_excitations(env_kwargs, rms_values, seeds)
+    exc, control_hz = episode_excitations(env_kwargs, rms_values, seeds)
     setup = Setup(fs=1000.0, control_hz=control_hz)
     sweep = classical_sweep(params)
     points_out = []
@@ -185,9 +191,9 @@ def format_front(result: dict) -> str:
 
 
 def plot_front(result: dict, path: str) -> None:
-    from ..plotting import _pyplot
+    from ..plotting import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     pts = result["points"]
     loads = sorted({p["load_kg"] for p in pts})
     rmss = sorted({p["rms_ms2"] for p in pts})

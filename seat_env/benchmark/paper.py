@@ -16,7 +16,8 @@ import numpy as np
 
 from ..config import load_config
 from ..excitation import white_noise
-from ..params import PlantParams, load_params
+from ..params import PlantParams
+from ..presets import load_params
 from ..simulate import INTERNAL_HZ, Controller, Setup, rollout_criteria
 
 #: How the benchmark (and the calibration) simulate: 1 kHz sensors, the law

@@ -18,9 +18,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..params import PlantParams, load_params
+from ..params import PlantParams
 from ..plant.effects import EFFECTS, apply_effects, parse_effect_spec
-from .controllers import FRONT_LOADS, FRONT_RMS, WIN_MARGIN, run_controller_benchmark
+from ..presets import load_params
+from .controllers import (FRONT_DURATION_S, FRONT_LOADS, FRONT_RMS, FRONT_SEEDS, WIN_MARGIN, check_front_memory,
+                          episode_excitations, policy_point, run_controller_benchmark)
 
 #: A plant fails the bar if the policy is above the front by more than this anywhere.
 LOSS_MARGIN = 0.01
@@ -64,14 +66,15 @@ def run_robustness(policy: str | Sequence[str], plant: str = "paper", plants: li
                    progress: bool = True) -> dict[str, Any]:
     """One result per policy (``policy`` a path or a list of paths: the fronts, the
     costly part, are computed once per plant for all of them)."""
-    from .._agents import agents_module
+    from ..agents.evaluate import run_episode
+    from ..agents.registry import load_agent
 
-    from .controllers import _episode_excitations, policy_point
-
-    run_episode = agents_module("evaluate").run_episode
     policies = [policy] if isinstance(policy, (str, Path)) else list(policy)
     model = load_params(plant)
-    agents = [agents_module("base").load_agent(str(p), model) for p in policies]
+    n_seeds = len(seeds or FRONT_SEEDS)
+    check_front_memory(model, seeds or FRONT_SEEDS, float(duration_s or FRONT_DURATION_S), rms_values,
+                       extra_rows=len(rms_values) * n_seeds if len(policies) > 1 else 0, what="benchmark robustness")
+    agents = [load_agent(str(p), model) for p in policies]
     plants = plants if plants is not None else default_plants(model)
     rows: list[list[dict]] = [[] for _ in agents]
     per_plant: list[list[dict]] = [[] for _ in agents]
@@ -79,7 +82,7 @@ def run_robustness(policy: str | Sequence[str], plant: str = "paper", plants: li
         res = run_controller_benchmark(plant=plant, seeds=seeds, duration_s=duration_s, loads=loads,
                                        rms_values=rms_values, progress=False, truth=truth, agent=agents[0])
         env_kwargs = {"plant": truth, "episode_s": res["duration_s"]}
-        exc, _ = _episode_excitations(env_kwargs, rms_values, res["seeds"]) if len(agents) > 1 else (None, None)
+        exc, _ = episode_excitations(env_kwargs, rms_values, res["seeds"]) if len(agents) > 1 else (None, None)
         for k, agent in enumerate(agents):
             margins = []
             for p in res["points"]:
@@ -128,9 +131,9 @@ def format_robustness(result: dict) -> str:
 
 def plot_robustness(result: dict, path: str) -> None:
     from ..atomic import atomic_write
-    from ..plotting import _pyplot
+    from ..plotting import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     rows = result["rows"]
     points = sorted({(r["load_kg"], r["rms_ms2"]) for r in rows})
     fig, ax = plt.subplots(figsize=(8.0, 4.2))

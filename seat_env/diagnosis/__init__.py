@@ -4,9 +4,8 @@ with the effects of :mod:`seat_env.plant.effects` and refitted nominal values
 (one or several at once, judged on held-out data against the measurement's
 noise), and write the corrected plant as a file.
 
-Entry points: :func:`run_diagnosis` (library) and
-:func:`seat_env.diagnosis.cli.add_parser` / :func:`seat_env.diagnosis.cli.cmd_diagnose`
-(``seat-env diagnose``). Importing this package is cheap; numba and scipy load
+Entry points: :func:`run_diagnosis` (library) and ``seat-env diagnose``
+(:mod:`seat_env.cli.diagnose`). Importing this package is cheap; numba and scipy load
 with the first diagnosis.
 """
 
@@ -14,9 +13,9 @@ from __future__ import annotations
 
 import importlib
 
-__all__ = ["run_diagnosis", "SCHEMA", "add_parser", "cmd_diagnose"]
+__all__ = ["run_diagnosis", "SCHEMA"]
 
-_LAZY = {"run_diagnosis": "core", "SCHEMA": "core", "add_parser": "cli", "cmd_diagnose": "cli"}
+_LAZY = {"run_diagnosis": "core", "SCHEMA": "core"}
 
 
 def __getattr__(name: str):

@@ -125,9 +125,7 @@ def load_spec(path: str | Path, trials: int | None = None, total_timesteps: int 
 
 
 def check_spec(spec: dict[str, Any], where: Path | str) -> None:
-    from .._agents import agents_module
-
-    ALGOS = agents_module("train").ALGOS
+    from ..agents.training.algorithms import ALGOS
 
     if spec["algo"] not in ALGOS:
         raise InputError(f"{where}: algo must be one of {', '.join(ALGOS)}, got {spec['algo']!r}")
@@ -170,9 +168,7 @@ def check_spec(spec: dict[str, Any], where: Path | str) -> None:
 def check_against_training(spec: dict[str, Any]) -> dict:
     """Load the training config with a value of every space entry (refusing what
     ``seat-env train --set`` refuses); returns the base training config."""
-    from .._agents import agents_module
-
-    load_train_config = agents_module("train").load_train_config
+    from ..agents.training.config import load_train_config
 
     rep = {**spec["set"], **{k: representative(e) for k, e in spec["space"].items()}}
     load_train_config(spec["algo"], spec["train_config"], override_strings(rep))

@@ -3,7 +3,7 @@
 Each ``eval_every`` timesteps (and at the end) the trial saves its policy,
 scores it on the validation front and calls ``tune.report`` with the physical
 metrics and a checkpoint (``policy.zip``: the network, the optimiser state and
-``seat_env.json``, which ``agents.policy`` scores and ``train`` continues from
+``seat_env.json``, which ``seat_env.agents.policy`` scores and ``train`` continues from
 reading tensors only; ``state.json``). A trial Tune restarts, after its
 worker died or the sweep was resumed, continues from its latest checkpoint; one
 whose latest checkpoint is its final one reports it again and trains no more.
@@ -23,10 +23,10 @@ def _reporter(spec: dict, cfg: dict, front: dict, seed: int, state: dict):
     from ray import tune
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from .._agents import agents_module
+    from ..agents.policy import PolicyAgent
+    from ..agents.training.saving import save_policy
     from .validation import score, tune_metrics
 
-    PolicyAgent, save_policy = agents_module("policy").PolicyAgent, agents_module("train").save_policy
     total = int(spec["total_timesteps"])
     every = int(spec["eval_every"])
 
@@ -74,10 +74,9 @@ def run_trial(config: dict[str, Any], spec: dict[str, Any], front: dict[str, Any
     import seat_env  # noqa: F401  registers SeatSuspension-v0 in this worker process
     from ray import tune
 
-    from .._agents import agents_module
+    from ..agents.training import load_train_config, train
     from .spec import override_strings
 
-    load_train_config, train = agents_module("train").load_train_config, agents_module("train").train
     overrides = override_strings({**spec["set"], **config.get("set", {})})
     cfg = load_train_config(spec["algo"], spec["train_config"], overrides)
     seed = int(config["seed"])

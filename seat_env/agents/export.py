@@ -7,7 +7,7 @@ clip to [-1, 1] and the rescale to ``[u_min, u_max]`` are all inside the graph.
 ``DIR/policy.json`` is the contract (:data:`seat_env.deploy.CONTRACT_VERSION`):
 observation layout and units, control rate, action range, frame stack, the plant
 preset the policy was trained on, the ONNX file's SHA-256 and the source zip's.
-The policy is loaded safely (:func:`agents.policy.build_model`); the export is
+The policy is loaded safely (:func:`seat_env.agents.policy.build_model`); the export is
 checked against SB3's deterministic actions before anything is written.
 """
 

@@ -1,46 +1,29 @@
-"""The agent interface and loading an agent by name or file."""
+"""Loading an agent by name or file: the one place that knows every agent class.
+
+The registry imports the agents; no agent imports the registry.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
-
-import numpy as np
 
 from seat_env.errors import InputError
+from seat_env.presets import load_params
 
+from .base import Agent
+from .constant import ConstantVoltageAgent
+from .guard import StrokeGuardAgent
+from .policy import OnnxAgent, PolicyAgent
+from .skyhook import SkyHookAgent
 
-class Agent:
-    """Maps an observation to an action (volts). ``predict`` mirrors SB3's
-    signature so evaluation code treats classical agents and learned policies alike."""
-
-    name = "agent"
-    #: the control law this agent is (seat_env.simulate.Controller), if any
-    controller = None
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
-
-    def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
-        obs = np.asarray(obs)
-        if obs.ndim == 2:
-            return np.stack([self.act(o) for o in obs]), None
-        return self.act(obs), None
-
-    def describe(self) -> dict[str, Any]:
-        return {"agent": self.name}
+#: The classical agents by name (settings from the model preset).
+CLASSICAL = ("constant", "skyhook", "guard")
 
 
 def load_agent(spec: str, params=None, **settings) -> Agent:
     """``constant``, ``skyhook``, ``guard`` (settings as keyword arguments, defaults
     from the model preset ``params``), the path of an SB3 policy ``.zip`` or of a
     folder written by ``seat-env export-policy``."""
-    from seat_env.params import load_params
-
-    from .constant import ConstantVoltageAgent
-    from .guard import StrokeGuardAgent
-    from .skyhook import SkyHookAgent
-
     params = params or load_params("paper")
     settings = {k: v for k, v in settings.items() if v is not None}
     if spec == "constant":
@@ -53,14 +36,10 @@ def load_agent(spec: str, params=None, **settings) -> Agent:
                                             g_sky=settings.get("g_sky"))
     path = Path(spec)
     if path.is_dir():
-        from .policy import OnnxAgent
-
         return OnnxAgent(path)
     if path.suffix == ".zip":
         if not path.is_file():
             raise InputError(f"{spec}: no such policy file")
-        from .policy import PolicyAgent
-
         return PolicyAgent.load(path)
     raise InputError(f"unknown agent {spec!r} (use constant, skyhook, guard, a policy .zip or an exported "
                      "policy folder)")

@@ -1,12 +1,7 @@
-"""``seat-env diagnose``: the command-line face of :func:`run_diagnosis`.
-
-Wiring (in ``seat_env/cli.py``)::
-
-    from .diagnosis.cli import add_parser as add_diagnose
-    add_diagnose(sub)            # inside build_parser, after the other commands
+"""``seat-env diagnose``: the command-line face of :func:`seat_env.diagnosis.run_diagnosis`.
 
 ``cmd_diagnose`` raises :class:`~seat_env.errors.InputError` on bad input like
-the other command handlers; ``seat_env.cli.main`` (or :func:`main` here, the
+the other command handlers; :func:`seat_env.cli.main` (or :func:`main` here, the
 same loop for ``python -m seat_env.diagnosis``) turns it into one line on
 stderr and exit code 2.
 """
@@ -18,6 +13,8 @@ import sys
 from typing import Sequence
 
 from ..errors import InputError
+
+HINT = "use fewer or shorter runs, or --workers 1"
 
 DESCRIPTION = ("Where do the model and the measured runs disagree, what explains the whole gap (missing effects, "
                "wrong nominal values, or several at once), and how much better does the model get on held-out "
@@ -47,13 +44,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="smaller fit budget (faster, less thorough)")
     p.add_argument("--workers", type=int, metavar="N", help="fit processes (default: up to 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=cmd_diagnose)
+    p.set_defaults(func=cmd_diagnose, memory_hint=HINT)
     return p
 
 
 def cmd_diagnose(a: argparse.Namespace) -> int:
-    from . import fit
-    from .core import run_diagnosis
+    from ..diagnosis import fit
+    from ..diagnosis.core import run_diagnosis
 
     effects = _list(getattr(a, "effects", None))
     calibrations = _list(getattr(a, "calibrations", None))
@@ -118,7 +115,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] != "diagnose":
         argv = ["diagnose"] + argv
-    from ..cli import run_command
-
+    from .runner import run_command
 
     return run_command(build_parser().parse_args(argv))
+
+
+#: The command's handler under the name every command module uses.
+run = cmd_diagnose

@@ -1,4 +1,5 @@
-"""Jitted simulators of the MR-damper models that ``fit-damper`` identifies.
+"""Jitted simulators of the MR-damper models that ``fit-damper`` identifies
+(the model classes around them: :mod:`.paper`, :mod:`.spencer`, :mod:`.baseline`).
 
 Every simulator runs a measured record open loop: the damper displacement
 ``x`` [m], velocity ``v`` [m/s] and command voltage ``u`` [V] are given at the
@@ -45,7 +46,7 @@ import math
 
 from numba import njit, prange
 
-from .plant import kernel as K
+from ..plant import kernel as K
 
 #: Largest ``h * rate`` of one RK4 sub-step (RK4's real stability limit is 2.78).
 RATE_STEP = 1.0

@@ -7,7 +7,7 @@ from pathlib import Path
 
 
 def model_card(train_record: dict, front: dict, command: str, meta: dict, notes: str = "",
-               name: str = "agents/pretrained/best.zip", robustness: dict | None = None,
+               name: str = "seat_env/agents/pretrained/best.zip", robustness: dict | None = None,
                config: str | None = None) -> str:
     cfg = train_record["config"]
     lines = [

@@ -1,0 +1,84 @@
+"""The training config: ``configs/train/<algo>.yaml`` with ``--set`` overrides, checked.
+
+A ``--set`` key the config (or the env, the SB3 class, its policy) does not
+have is refused naming the nearest valid keys.
+"""
+
+from __future__ import annotations
+
+import difflib
+import inspect
+from typing import Sequence
+
+from seat_env.config import load_config, merge, parse_overrides
+from seat_env.errors import InputError
+from seat_env.randomize import flatten_spec
+
+from .algorithms import ALGOS, algorithm
+
+#: Top-level keys of a training config (a config file may add its own).
+TOP_KEYS = ("algo", "total_timesteps", "n_envs", "seed", "torch_threads", "policy", "policy_kwargs",
+            "policy_init_action", "rescale_actions", "obs_scale", "frame_stack", "env", "hyper", "eval",
+            "checkpoint_every", "checkpoint_every_s", "action_noise_std", "trainer")
+EVAL_KEYS = ("every_steps", "loads", "rms", "duration_s", "seed")
+#: Sections whose keys are checked (the others are free-form below the top level).
+SECTIONS = ("env", "hyper", "eval", "policy_kwargs")
+#: Arguments of an SB3 class that a config never sets.
+_SB3_OWN = {"self", "policy", "env", "observation_space", "action_space", "lr_schedule", "seed", "device",
+            "verbose", "tensorboard_log", "policy_kwargs", "_init_setup_model"}
+
+
+def _sb3_keys(section: str, algo: str) -> set[str]:
+    cls = algorithm(algo).model_class()
+    if section == "policy_kwargs":
+        cls = cls.policy_aliases["MlpPolicy"]
+    return set(inspect.signature(cls.__init__).parameters) - _SB3_OWN
+
+
+def _valid_keys(section: str | None, algo: str, base: dict) -> set[str] | None:
+    """Keys allowed in ``section`` of the config (None: free-form below this level)."""
+    if section is None:
+        return set(TOP_KEYS) | set(base)
+    have = set(base.get(section, {}) or {}) if isinstance(base.get(section), dict) else set()
+    if section == "eval":
+        return set(EVAL_KEYS) | have
+    if section == "env":
+        from seat_env.env import SeatSuspensionEnv
+
+        return set(inspect.signature(SeatSuspensionEnv.__init__).parameters) - {"self"} | have
+    if section in ("hyper", "policy_kwargs"):
+        return _sb3_keys(section, algo) | have
+    return None
+
+
+def check_override_keys(overrides: dict, algo: str, base: dict, prefix: str = "", section: str | None = None) -> None:
+    """Refuse a ``--set`` key the config does not have, naming the nearest valid keys."""
+    valid = _valid_keys(section, algo, base) if not prefix or section is not None else None
+    for key, value in overrides.items():
+        name = f"{prefix}{key}"
+        if valid is not None and key not in valid:
+            near = difflib.get_close_matches(str(key), sorted(valid), n=3, cutoff=0.5)
+            hint = f"nearest: {', '.join(near)}" if near else f"valid: {', '.join(sorted(valid))}"
+            raise InputError(f"--set {name}: unknown key {key!r}{' in ' + prefix[:-1] if prefix else ''} ({hint})")
+        if isinstance(value, dict) and not prefix and key in SECTIONS:
+            check_override_keys(value, algo, base, prefix=f"{name}.", section=key)
+
+
+def load_train_config(algo: str, config: str | None = None, overrides: Sequence[str] | None = None) -> dict:
+    """The config of ``algo`` (``config``: a name in configs/train or a YAML path;
+    default ``configs/train/<algo>.yaml``) with the ``--set`` ``overrides`` merged in."""
+    if algo not in ALGOS:
+        raise InputError(f"unknown algorithm {algo!r} (use {', '.join(ALGOS)})")
+    cfg = load_config("train", config or algo)
+    if not isinstance(cfg, dict):
+        raise InputError(f"{config or algo}: a training config must be a mapping")
+    over = parse_overrides(list(overrides or []))
+    check_override_keys(over, algo, cfg)
+    cfg = merge(cfg, over)
+    env = cfg.get("env")
+    if isinstance(env, dict) and isinstance(env.get("randomize"), dict):
+        env["randomize"] = flatten_spec(env["randomize"])  # as drawn: one key per parameter
+    if cfg.get("algo", algo) != algo:
+        raise InputError(f"config is for {cfg.get('algo')!r}, not {algo!r}")
+    cfg["algo"] = algo
+    return cfg

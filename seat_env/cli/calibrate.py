@@ -1,0 +1,49 @@
+"""``seat-env calibrate``: fit the parameters the paper leaves out (:mod:`seat_env.calibrate`)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..atomic import check_target
+from . import options as o
+
+HINT = "shorten --duration or give fewer --seeds"
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("calibrate", help="calibrate a plant preset against the paper",
+                              description="Fit the parameters the paper leaves out (see seat_env/calibrate.py).")
+    p.add_argument("--target", choices=("paper", "passive"), required=True)
+    p.add_argument("--start", help="preset to start from (default: the target's own preset)")
+    p.add_argument("--out", help="YAML to write (default: print only)")
+    o.add_seeds(p, help="calibration seeds (default 11-18)")
+    o.add_duration(p, None, default=120.0)
+    p.add_argument("--maxiter", type=int, default=600, help="objective evaluations")
+    p.set_defaults(func=run, memory_hint=HINT)
+    return p
+
+
+def _progress(n: int, best: float) -> None:
+    if n % 20 == 0:
+        print(f"  {n} evaluations, best cost {best:.3f}", file=sys.stderr, flush=True)
+
+
+def run(a: argparse.Namespace) -> int:
+    from .. import calibrate
+
+    if a.out:
+        check_target(a.out, "--out")
+    start = a.start or ("paper" if a.target == "paper" else "passive")
+    n_seeds = len(a.seeds or calibrate.CAL_SEEDS)
+    o.check_samples(3 * n_seeds * a.duration * 1000.0, f"calibrate: {n_seeds} seeds x 3 intensities x "
+                    f"{a.duration:g} s batched", HINT)
+    report = calibrate.run(a.target, start, a.out, a.seeds or calibrate.CAL_SEEDS, a.duration, a.maxiter,
+                           _progress)
+    for r, tfe, stx in zip(report["results"], report["paper"]["tfe"], report["paper"]["s_tx_mm"]):
+        print(f"rms {r['rms_ms2']:.2f}: TFE {r['tfe']:.3f} (paper {tfe:.3f})  s_tx {r['s_tx_mm']:.1f} mm "
+              f"(paper {stx:.1f})")
+    print("fitted: " + ", ".join(f"{k}={v:.6g}" for k, v in report["params"].items()))
+    if a.out:
+        print(f"written to {a.out}")
+    return 0
