@@ -22,8 +22,8 @@ test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
 
 bench: $(STAMP)
-	$(BIN)/seat-env bench speed
-	$(BIN)/seat-env bench accuracy
+	$(BIN)/seat-env benchmark speed
+	$(BIN)/seat-env benchmark accuracy
 	$(BIN)/seat-env benchmark paper
 
 clean-venv:
