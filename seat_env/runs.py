@@ -400,6 +400,7 @@ def write_run(run: MeasuredRun, out_dir: str | os.PathLike, name: str | None = N
             os.replace(tmps[0], finals[0])
             _sync_folder(out)
             os.replace(tmps[1], finals[1])
+            _sync_folder(out)
     finally:
         for tmp in tmps:
             if os.path.exists(tmp):

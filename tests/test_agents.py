@@ -50,3 +50,15 @@ def test_env_episode_equals_jitted_rollout(paper, make):
     (c,) = rollout_criteria(paper, [70.0], [a], [agent.controller], Setup(fs=1000.0, control_hz=100.0))
     assert res["tfe"] == pytest.approx(c.tfe, rel=1e-9)
     assert res["s_tx_mm"] == pytest.approx(c.s_tx_mm, rel=1e-9)
+
+
+def test_the_agents_folder_examples_run(capsys):
+    """agents/ holds only examples of seat_env.agents; the classical one runs as shipped."""
+    import runpy
+
+    from conftest import ROOT
+
+    assert not (ROOT / "agents" / "__init__.py").exists()
+    runpy.run_path(str(ROOT / "agents" / "evaluate_classical.py"), run_name="example").get("main")(3.0)
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 9 and all("TFE" in ln and "s_tx" in ln for ln in lines)

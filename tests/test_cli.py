@@ -1,4 +1,5 @@
-"""Smoke tests of every command, as a user runs them, and their refusals."""
+"""Smoke tests of every command and their refusals (in-process through seat_env.cli.main;
+the console script itself in test_console_script and tests/test_messages.py)."""
 
 import json
 
@@ -6,31 +7,32 @@ import pytest
 
 from seat_env.runs import read_run
 
-from conftest import run_cli
+from conftest import run_cli, run_main
 
-COMMANDS = ["simulate", "replay", "benchmark", "evaluate", "bench", "calibrate", "demo"]
+COMMANDS = ["simulate", "replay", "benchmark", "evaluate", "bench", "calibrate", "train", "diagnose", "fit-damper",
+            "sweep", "export-policy", "demo"]
 
 
 @pytest.mark.parametrize("cmd", COMMANDS)
-def test_help(cmd):
-    res = run_cli(cmd, "--help")
+def test_help(cmd, capsys):
+    res = run_main(capsys, cmd, "--help")
     assert res.returncode == 0 and "usage: seat-env" in res.stdout
 
 
-def test_simulate_then_replay(tmp_path):
-    res = run_cli("simulate", "--plant", "paper", "--load", "55", "--controller", "skyhook", "--rms", "1.36",
+def test_simulate_then_replay(tmp_path, capsys):
+    res = run_main(capsys, "simulate", "--plant", "paper", "--load", "55", "--controller", "skyhook", "--rms", "1.36",
                   "--duration", "15", "--seed", "3", "--out", str(tmp_path / "sim"), "--name", "r")
     assert res.returncode == 0, res.stderr
     run = read_run(tmp_path / "sim" / "r")
     assert run.controller["type"] == "skyhook" and run.duration_s == pytest.approx(15.0)
-    res = run_cli("replay", str(tmp_path / "sim" / "r.csv"), "--plant", "paper", "--out", str(tmp_path / "rep"))
+    res = run_main(capsys, "replay", str(tmp_path / "sim" / "r.csv"), "--plant", "paper", "--out", str(tmp_path / "rep"))
     assert res.returncode == 0, res.stderr
     rep = read_run(tmp_path / "rep" / "r")
     assert abs(rep.a_seat - run.a_seat).max() < 1e-6
 
 
-def test_simulate_with_effect_and_constant(tmp_path):
-    res = run_cli("simulate", "--load", "90", "--controller", "constant", "--u", "1.5", "--rms", "1.0",
+def test_simulate_with_effect_and_constant(tmp_path, capsys):
+    res = run_main(capsys, "simulate", "--load", "90", "--controller", "constant", "--u", "1.5", "--rms", "1.0",
                   "--duration", "12", "--seed", "1", "--out", str(tmp_path), "--name", "c",
                   "--effect", "human_body:body_mass_ratio=0.5,body_f_hz=3", "--effect", "control_delay")
     assert res.returncode == 0, res.stderr
@@ -47,7 +49,7 @@ def test_simulate_with_effect_and_constant(tmp_path):
     (["--effect", "control_delay:delay_s=abc"], "must be a number"),
     (["--effect", "control_delay:speed=1"], "no parameter"),
 ])
-def test_simulate_refusals(tmp_path, args, needle):
+def test_simulate_refusals(tmp_path, args, needle, capsys):
     base = {"--load": "55", "--controller": "skyhook", "--rms": "1.0", "--duration": "12", "--seed": "1",
             "--out": str(tmp_path / "o")}
     argv = ["simulate"]
@@ -55,15 +57,15 @@ def test_simulate_refusals(tmp_path, args, needle):
         if k not in args:
             argv += [k, v]
     argv += args
-    res = run_cli(*argv)
+    res = run_main(capsys, *argv)
     assert res.returncode == 2 and needle in res.stderr
     assert "Traceback" not in res.stderr
     assert not (tmp_path / "o").exists()
 
 
-def test_benchmark_paper_json(tmp_path):
+def test_benchmark_paper_json(tmp_path, capsys):
     out = tmp_path / "b.json"
-    res = run_cli("benchmark", "paper", "--json", str(out), "--seeds", "101", "--duration", "30")
+    res = run_main(capsys, "benchmark", "paper", "--json", str(out), "--seeds", "101", "--duration", "30")
     assert res.returncode == 0, res.stderr
     rows = json.loads(out.read_text())["rows"]
     assert len(rows) == 12
@@ -74,9 +76,9 @@ def test_benchmark_paper_json(tmp_path):
 
 
 @pytest.mark.parametrize("agent", [["constant", "--u", "1.0"], ["skyhook"], ["skyhook", "--g-sky", "100"]])
-def test_evaluate(tmp_path, agent):
+def test_evaluate(tmp_path, agent, capsys):
     out = tmp_path / "e.json"
-    res = run_cli("evaluate", "--agent", *agent, "--load", "55", "--rms", "1.02,1.91", "--duration", "12",
+    res = run_main(capsys, "evaluate", "--agent", *agent, "--load", "55", "--rms", "1.02,1.91", "--duration", "12",
                   "--seed", "4", "--json", str(out))
     assert res.returncode == 0, res.stderr
     rows = json.loads(out.read_text())["rows"]
@@ -84,20 +86,20 @@ def test_evaluate(tmp_path, agent):
     assert all({"rms_ms2", "tfe", "s_tx_mm", "mean_reward"} <= set(r) for r in rows)
 
 
-def test_evaluate_refusals(tmp_path):
-    res = run_cli("evaluate", "--agent", "missing.zip", "--load", "55", "--rms", "1", "--duration", "12",
+def test_evaluate_refusals(tmp_path, capsys):
+    res = run_main(capsys, "evaluate", "--agent", "missing.zip", "--load", "55", "--rms", "1", "--duration", "12",
                   "--seed", "1", "--json", str(tmp_path / "x.json"))
     assert res.returncode == 2 and "no such policy" in res.stderr and not (tmp_path / "x.json").exists()
-    res = run_cli("evaluate", "--agent", "skyhook", "--u", "2", "--load", "55", "--rms", "1", "--duration", "12",
+    res = run_main(capsys, "evaluate", "--agent", "skyhook", "--u", "2", "--load", "55", "--rms", "1", "--duration", "12",
                   "--seed", "1")
     assert res.returncode == 2 and "--u applies" in res.stderr
-    res = run_cli("evaluate", "--agent", "skyhook", "--load", "55", "--rms", "1,x", "--duration", "12", "--seed", "1")
+    res = run_main(capsys, "evaluate", "--agent", "skyhook", "--load", "55", "--rms", "1,x", "--duration", "12", "--seed", "1")
     assert res.returncode == 2
 
 
-def test_bench_speed_quick(tmp_path):
+def test_benchmark_speed_quick(tmp_path, capsys):
     out = tmp_path / "s.json"
-    res = run_cli("bench", "speed", "--quick", "--json", str(out))
+    res = run_main(capsys, "benchmark", "speed", "--quick", "--json", str(out))
     assert res.returncode == 0, res.stderr
     data = json.loads(out.read_text())
     assert data["env_step"]["raw"]["ratio"] > 0 and data["kernel_plant_steps_per_s"] > 0
@@ -110,21 +112,42 @@ def test_bench_speed_quick(tmp_path):
         assert 0 < v["fraction_of_bare_min"] <= v["fraction_of_bare"] <= v["fraction_of_bare_max"]
 
 
-def test_calibrate_runs_and_writes_a_preset(tmp_path):
+def test_calibrate_runs_and_writes_a_preset(tmp_path, capsys):
     out = tmp_path / "cal.yaml"
-    res = run_cli("calibrate", "--target", "passive", "--out", str(out), "--seeds", "21", "--duration", "20",
+    res = run_main(capsys, "calibrate", "--target", "passive", "--out", str(out), "--seeds", "21", "--duration", "20",
                   "--maxiter", "4")
     assert res.returncode == 0, res.stderr
     from seat_env.presets import load_params
 
     p = load_params(str(out))
     assert p.a1 == 0 and "calibrated by" in out.read_text()
-    res = run_cli("calibrate", "--target", "paper", "--seeds", "101", "--maxiter", "2")
+    res = run_main(capsys, "calibrate", "--target", "paper", "--seeds", "101", "--maxiter", "2")
     assert res.returncode == 2 and "benchmark" in res.stderr
 
 
-def test_demo(tmp_path):
-    res = run_cli("demo", "--out", str(tmp_path / "demo"))
+def test_demo(tmp_path, capsys):
+    res = run_main(capsys, "demo", "--out", str(tmp_path / "demo"))
     assert res.returncode == 0, res.stderr
     assert "table3-semiactive" in res.stdout
     assert (tmp_path / "demo" / "benchmark-paper.json").exists()
+
+
+def test_bench_is_the_old_spelling_of_benchmark_with_a_warning(tmp_path, capsys):
+    """``seat-env bench speed|accuracy`` runs ``benchmark speed|accuracy`` (here up to its
+    --json check) after one line of deprecation warning."""
+    res = run_main(capsys, "bench", "accuracy", "--json", str(tmp_path))  # a folder: benchmark's --json check
+    err = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(err) == 2, res.stderr
+    assert err[0].startswith("seat-env: warning: 'seat-env bench accuracy' is deprecated")
+    assert "use 'seat-env benchmark accuracy'" in err[0]
+    assert err[1].startswith("seat-env: error:") and "--json names a folder" in err[1]
+
+
+def test_console_script(tmp_path):
+    """The installed ``seat-env``: its help, its version, a usage error's exit code."""
+    res = run_cli("--help", cwd=tmp_path)
+    assert res.returncode == 0 and "usage: seat-env" in res.stdout and "benchmark" in res.stdout
+    res = run_cli("--version", cwd=tmp_path)
+    assert res.returncode == 0 and res.stdout.startswith("seat-env ")
+    res = run_cli("simulate", "--load", "x", cwd=tmp_path)
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1 and "--help" in res.stderr

@@ -300,3 +300,12 @@ def test_dyke_record_cli_default(tmp_path):
                                 plot=str(tmp_path / "dyke.png"), quiet=True)) == 0
     res = json.loads(out.read_text())
     assert res["nrmse_holdout"] <= 0.12 and res["beats_baseline"]
+
+
+def test_the_fit_estimates_its_memory_from_the_samples(monkeypatch):
+    """Past the budget, the fit is refused in one line before anything is allocated."""
+    t, x, v, u, F = synthetic(n=2000, seed=7)
+    rec = DD.DamperRecord("rec.csv", float(t[1] - t[0]), x, v, u, F)
+    monkeypatch.setenv("SEAT_ENV_MEMORY_BUDGET", "1M")
+    with pytest.raises(InputError, match=r"fit-damper: rec.csv \(2000 samples\) needs about 2.4 MB .*budget"):
+        DF.fit_record(rec, quick=True)

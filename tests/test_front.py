@@ -6,7 +6,7 @@ import pytest
 
 from seat_env.benchmark.controllers import front_at, front_or_edge
 
-from conftest import ROOT, run_cli
+from conftest import ROOT, run_main
 
 BEST = ROOT / "seat_env" / "agents" / "pretrained" / "best.zip"
 
@@ -22,9 +22,9 @@ def test_front_is_the_lowest_tfe_with_no_more_stroke():
     assert front_or_edge(pts, 12.0, kinds) == (1.05, True)
 
 
-def test_benchmark_controllers_cli(tmp_path):
+def test_benchmark_controllers_cli(tmp_path, capsys):
     out, png = tmp_path / "f.json", tmp_path / "f.png"
-    res = run_cli("benchmark", "controllers", "--seeds", "31001", "--duration", "12", "--json", str(out),
+    res = run_main(capsys, "benchmark", "controllers", "--seeds", "31001", "--duration", "12", "--json", str(out),
                   "--plot", str(png))
     assert res.returncode == 0, res.stderr
     data = json.loads(out.read_text())
@@ -34,11 +34,11 @@ def test_benchmark_controllers_cli(tmp_path):
 
 
 @pytest.mark.skipif(not BEST.exists(), reason="no shipped policy in this checkout")
-def test_shipped_policy_loads_evaluates_and_has_a_card(tmp_path):
+def test_shipped_policy_loads_evaluates_and_has_a_card(tmp_path, capsys):
     assert BEST.stat().st_size < 5_000_000
     assert (BEST.parent / "MODEL_CARD.md").exists()
     out = tmp_path / "e.json"
-    res = run_cli("evaluate", "--agent", str(BEST), "--load", "55", "--rms", "1.02,1.91", "--duration", "12",
+    res = run_main(capsys, "evaluate", "--agent", str(BEST), "--load", "55", "--rms", "1.02,1.91", "--duration", "12",
                   "--seed", "5", "--json", str(out))
     assert res.returncode == 0, res.stderr
     rows = json.loads(out.read_text())["rows"]

@@ -12,7 +12,7 @@ from seat_env.excitation import white_noise
 from seat_env.runs import RunWarning, read_run, write_run
 from seat_env.simulate import Controller, simulate
 
-from conftest import run_cli
+from conftest import run_main
 
 
 @pytest.fixture(scope="module")
@@ -96,14 +96,14 @@ BAD_CSV = {
 
 
 @pytest.mark.parametrize("case", sorted(BAD_CSV))
-def test_bad_csv_is_refused_with_one_line_and_nothing_written(good_run, tmp_path, case):
+def test_bad_csv_is_refused_with_one_line_and_nothing_written(good_run, tmp_path, case, capsys):
     fn, needle = BAD_CSV[case]
     stem = copy_run(good_run, tmp_path)
     _mutate_csv(tmp_path / "r1.csv", fn)
     with pytest.raises(RunFormatError, match=needle):
         read_run(stem)
     out = tmp_path / "out"
-    res = run_cli("replay", f"{stem}.csv", "--out", str(out))
+    res = run_main(capsys, "replay", f"{stem}.csv", "--out", str(out))
     assert res.returncode == 2
     err = res.stderr.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("seat-env: error:") and "r1" in err[0], res.stderr
@@ -137,12 +137,12 @@ def test_invalid_json_names_the_line(good_run, tmp_path):
 
 
 @pytest.mark.parametrize("missing", [".csv", ".json"])
-def test_missing_half(good_run, tmp_path, missing):
+def test_missing_half(good_run, tmp_path, missing, capsys):
     stem = copy_run(good_run, tmp_path)
     (tmp_path / f"r1{missing}").unlink()
     with pytest.raises(RunFormatError, match="missing (CSV|JSON) half"):
         read_run(stem)
-    res = run_cli("replay", f"{stem}.csv", "--out", str(tmp_path / "o"))
+    res = run_main(capsys, "replay", f"{stem}.csv", "--out", str(tmp_path / "o"))
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
 
 

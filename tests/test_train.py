@@ -11,7 +11,7 @@ from seat_env.agents.policy import PolicyAgent, read_metadata  # noqa: E402
 from seat_env.agents.training import train  # noqa: E402
 from seat_env.errors import InputError  # noqa: E402
 
-from conftest import run_cli  # noqa: E402
+from conftest import run_main  # noqa: E402
 
 SHORT = ["eval.every_steps=800", "eval.duration_s=4", "eval.loads=[55.0]", "eval.rms=[1.36]",
          "checkpoint_every=800", "env.episode_s=4"]
@@ -58,32 +58,32 @@ def test_training_is_reproducible_under_seed(tmp_path):
     assert a["evaluations"][-1]["rows"] == b["evaluations"][-1]["rows"]
 
 
-def test_train_cli_and_refusals(tmp_path):
-    res = run_cli("train", "--algo", "ppo", "--total-timesteps", "512", "--n-envs", "2", "--seed", "1",
+def test_train_cli_and_refusals(tmp_path, capsys):
+    res = run_main(capsys, "train", "--algo", "ppo", "--total-timesteps", "512", "--n-envs", "2", "--seed", "1",
                   "--logdir", str(tmp_path / "cli"), "--no-progress",
                   *[f"--set={o}" for o in SHORT + ["hyper.n_steps=128", "hyper.batch_size=64", "hyper.n_epochs=1"]])
     assert res.returncode == 0, res.stderr
     assert (tmp_path / "cli" / "final.zip").exists()
     assert json.loads((tmp_path / "cli" / "train.json").read_text())["total_timesteps"] == 512
-    res = run_cli("train", "--algo", "ppo", "--logdir", str(tmp_path / "cli"))
+    res = run_main(capsys, "train", "--algo", "ppo", "--logdir", str(tmp_path / "cli"))
     assert res.returncode == 2 and "not empty" in res.stderr
-    res = run_cli("train", "--algo", "ppo", "--set", "nonsense")
+    res = run_main(capsys, "train", "--algo", "ppo", "--set", "nonsense")
     assert res.returncode == 2 and "key=value" in res.stderr
     with pytest.raises(InputError):
         train("a2c")
 
 
-def test_evaluate_cli_takes_a_policy_zip(tmp_path):
+def test_evaluate_cli_takes_a_policy_zip(tmp_path, capsys):
     train("ppo", overrides=SHORT + ["hyper.n_steps=128", "hyper.batch_size=64", "hyper.n_epochs=1"],
           total_timesteps=256, n_envs=2, seed=1, logdir=str(tmp_path / "p"), progress=False)
     out = tmp_path / "e.json"
-    res = run_cli("evaluate", "--agent", str(tmp_path / "p" / "final.zip"), "--load", "55", "--rms", "1.36",
+    res = run_main(capsys, "evaluate", "--agent", str(tmp_path / "p" / "final.zip"), "--load", "55", "--rms", "1.36",
                   "--duration", "12", "--seed", "2", "--json", str(out))
     assert res.returncode == 0, res.stderr
     assert json.loads(out.read_text())["agent"]["algo"] == "ppo"
     bad = tmp_path / "bad.zip"
     bad.write_text("not a zip")
-    res = run_cli("evaluate", "--agent", str(bad), "--load", "55", "--rms", "1", "--duration", "12", "--seed", "1")
+    res = run_main(capsys, "evaluate", "--agent", str(bad), "--load", "55", "--rms", "1", "--duration", "12", "--seed", "1")
     assert res.returncode == 2 and "not a zip" in res.stderr
 
 
@@ -127,3 +127,33 @@ def test_a_longer_frame_stack_starts_as_the_warm_start_policy(tmp_path):
     assert np.max(np.abs(np.subtract(u_base, u_wide))) < 1e-5
     with pytest.raises(InputError, match="cannot start"):
         widen_frames({}, {}, 3, 1)
+
+
+def test_the_memory_estimate_counts_envs_buffer_and_monitoring():
+    from seat_env.agents.training.algorithms import algorithm
+    from seat_env.agents.training.budget import training_bytes
+    from seat_env.memory import VECTOR_BYTES_PER_SAMPLE
+    from seat_env.agents.training import load_train_config
+
+    cfg = load_train_config("ppo")
+    need, what = training_bytes(algorithm("ppo"), cfg, 8)
+    episode = int(round(cfg["env"]["episode_s"] * 1000.0)) + 1
+    monitor = len(cfg["eval"]["loads"]) * len(cfg["eval"]["rms"]) * (int(round(cfg["eval"]["duration_s"] * 1000)) + 1)
+    buffer = cfg["hyper"]["n_steps"] * 8 * (6 + 7) * 4.0
+    assert need == 8 * episode * VECTOR_BYTES_PER_SAMPLE + buffer + monitor * VECTOR_BYTES_PER_SAMPLE
+    assert "8 envs x 30 s episodes" in what and "PPO buffer of 8 envs x n_steps 1024" in what
+    sac = load_train_config("sac", overrides=["hyper.buffer_size=1000"])
+    need_sac, _ = training_bytes(algorithm("sac"), sac, 1)
+    assert need_sac - 1000 * (2 * 6 + 4) * 4.0 == (episode + monitor) * VECTOR_BYTES_PER_SAMPLE
+
+
+def test_the_config_chooses_the_trainer(tmp_path):
+    """``trainer`` (default sb3) picks what runs the plan; an unknown one is one line, before any work."""
+    from seat_env.agents.training.plan import fresh_plan
+    from seat_env.agents.training.sb3_trainer import SB3Trainer
+    from seat_env.agents.training.trainer import trainer_for
+
+    assert isinstance(trainer_for(fresh_plan("sac", logdir=str(tmp_path / "a"))), SB3Trainer)
+    with pytest.raises(InputError, match="trainer 'fast' is unknown .*use sb3"):
+        train("ppo", overrides=["trainer=fast"], logdir=str(tmp_path / "b"), progress=False)
+    assert not (tmp_path / "b").exists()

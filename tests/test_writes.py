@@ -6,6 +6,7 @@ import multiprocessing as mp
 import os
 import stat
 import threading
+import types
 
 import numpy as np
 import pytest
@@ -13,8 +14,6 @@ import pytest
 from seat_env.atomic import atomic_write, write_json
 from seat_env.errors import RunFormatError
 from seat_env.runs import MeasuredRun, read_run, write_run
-
-from conftest import run_cli
 
 pytestmark = pytest.mark.filterwarnings("ignore::seat_env.runs.RunWarning")
 
@@ -66,12 +65,17 @@ def test_device_and_fifo_are_written_directly(tmp_path):
     assert got == ["through the pipe"] and stat.S_ISFIFO(os.stat(fifo).st_mode)
 
 
-def test_json_to_dev_stdout_prints_it(tmp_path):
-    res = run_cli("evaluate", "--agent", "constant", "--u", "0", "--load", "55", "--rms", "1", "--duration", "3",
-                  "--seed", "1", "--json", "/dev/stdout", cwd=tmp_path)
-    assert res.returncode == 0, res.stderr
-    body = res.stdout[res.stdout.index("{"):]
-    assert json.loads(body)["agent"]
+def test_json_to_dev_stdout_prints_it(tmp_path, monkeypatch, capfd):
+    """In this process: the descriptor capture stands for the terminal stdout is."""
+    from seat_env.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    code = main(["evaluate", "--agent", "constant", "--u", "0", "--load", "55", "--rms", "1", "--duration", "3",
+                 "--seed", "1", "--json", "/dev/stdout"])
+    out, err = capfd.readouterr()
+    assert code == 0, err
+    body = out[out.index("{"):]
+    assert json.loads(body)["agent"] and out.index("rms 1.00") < out.index("{")  # the table first, then the JSON
     assert os.path.exists("/dev/stdout") and list(tmp_path.iterdir()) == []
 
 
@@ -95,25 +99,54 @@ def test_existing_run_is_refused_unless_overwrite(tmp_path):
     assert read_run(tmp_path / "r").meta["notes"] == "w2"
 
 
-def test_a_crash_between_the_renames_never_leaves_a_mismatched_pair(tmp_path, monkeypatch):
-    """Overwriting: the process dies after the CSV's rename, before the sidecar's."""
+def _visible(folder):
+    return sorted(p.name for p in folder.iterdir() if not p.name.startswith("."))
+
+
+@pytest.mark.parametrize("dies_at", ["csv-write", "json-write", "csv-rename", "json-rename"])
+def test_a_crash_while_replacing_a_run_never_leaves_a_mismatched_pair(tmp_path, monkeypatch, dies_at):
+    """Overwriting a run, the process dies (KeyboardInterrupt stands for SIGKILL or a power
+    cut) while a half is written or between the renames: what is left is the old run
+    whole, or an incomplete run that is refused, never a new CSV beside an old JSON."""
     import seat_env.runs as runs_mod
 
     write_run(small_run(tag=1), tmp_path)
-    real = os.replace
+    real_replace, real_write_csv = os.replace, runs_mod._write_csv
 
-    def dies_at_the_sidecar(src, dst):
-        if str(dst).endswith(".json"):
-            raise KeyboardInterrupt  # stands for SIGKILL or a power cut
-        real(src, dst)
+    def replace(src, dst):
+        if str(dst).endswith(".csv" if dies_at == "csv-rename" else ".json") and dies_at.endswith("rename"):
+            raise KeyboardInterrupt
+        real_replace(src, dst)
 
-    monkeypatch.setattr(runs_mod.os, "replace", dies_at_the_sidecar)
+    def write_csv(fh, names, data):
+        if dies_at == "csv-write":  # half the samples written, then the end
+            real_write_csv(fh, names, data[:5])
+            raise KeyboardInterrupt
+        real_write_csv(fh, names, data)
+
+    def dumps(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(runs_mod.os, "replace", replace)
+    monkeypatch.setattr(runs_mod, "_write_csv", write_csv)
+    if dies_at == "json-write":
+        monkeypatch.setattr(runs_mod, "json", types.SimpleNamespace(dumps=dumps))
     with pytest.raises(KeyboardInterrupt):
         write_run(small_run(tag=2), tmp_path, overwrite=True)
     monkeypatch.undo()
-    with pytest.raises(RunFormatError, match="r.json"):
-        read_run(tmp_path / "r")
-    assert sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith(".")) == ["r.csv"]
+    if dies_at.endswith("write"):  # nothing was renamed: the old run, whole
+        run = read_run(tmp_path / "r")
+        assert run.meta["notes"] == "w1" and float(run.extra["tag"][0]) == 1.0
+        assert _visible(tmp_path) == ["r.csv", "r.json"]
+    else:
+        with pytest.raises(RunFormatError, match="r.json"):
+            read_run(tmp_path / "r")
+        assert _visible(tmp_path) == ["r.csv"]
+        tag = float(np.loadtxt(tmp_path / "r.csv", delimiter=",", skiprows=1)[0, -1])
+        assert tag == (1.0 if dies_at == "csv-rename" else 2.0)
+    assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")] == []  # no temporary file left
+    write_run(small_run(tag=3), tmp_path, overwrite=True)  # and the next write completes the run
+    assert read_run(tmp_path / "r").meta["notes"] == "w3"
 
 
 def test_cli_refuses_to_overwrite_a_run(tmp_path, capsys):

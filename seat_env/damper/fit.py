@@ -26,9 +26,10 @@ INNER_FRACTION = 0.2
 SCREEN_S = 4.0
 PAPER_NOTE = "k_mr fixed at 1 A/V (degenerate with a1, b1, b2); z normalised: delta = beta + gamma"
 SELECTED_BY_INNER = "lowest NRMSE on the inner validation (last 20 % of the fit part); the hold-out is not used"
-#: Peak bytes of the fit per sample of the record (Python-side arrays, the largest
-#: the Spencer Jacobian's simulated outputs: NQ x samples x NOUT floats).
-FIT_BYTES_PER_SAMPLE = 1600
+#: Peak bytes of the fit per sample of the record, the largest part the Spencer
+#: Jacobian's simulated outputs (16 x samples x 5 floats); measured 800 with
+#: tracemalloc on 8,000- and 16,000-sample records, 1.5 times that as the bound.
+FIT_BYTES_PER_SAMPLE = 1200
 FIT_HINT = "fit a shorter record (cut the CSV) or raise SEAT_ENV_MEMORY_BUDGET"
 
 
