@@ -286,10 +286,9 @@ def train(algo: str, config: str | None = None, overrides: Sequence[str] | None 
 
     class Progress(BaseCallback):
         def _on_training_start(self):
-            from tqdm import tqdm
+            from seat_env.progress import Progress
 
-            self.bar = tqdm(total=total, unit="step", desc=f"{algo} {run_name}", disable=not progress,
-                            file=sys.stderr, smoothing=0.05, mininterval=2.0)
+            self.bar = Progress(total, f"{algo} {run_name}", "step", enabled=progress, smoothing=0.05, mininterval=2.0)
 
         def _on_step(self):
             done = min(self.num_timesteps, total)
@@ -510,7 +509,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                                    "(the same as --set env.plant=...)")
     p.add_argument("--warm-start", metavar="POLICY.zip", help="start from this policy's network weights "
                                                               "(tensors only), e.g. to fine-tune on a randomised plant")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", "--no-progress", dest="no_progress", action="store_true",
+                   help="no progress output (a bar on a terminal, a few lines otherwise)")
 
 
 def run_from_args(a: argparse.Namespace) -> int:

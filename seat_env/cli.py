@@ -193,7 +193,7 @@ def cmd_benchmark(a: argparse.Namespace) -> int:
         plants = plants_from(load_params(a.plant), _list(a.plants, ","), _list(a.effects, ";"))
         policies = _list(a.policy, ",")
         result = run_robustness(policies if len(policies) > 1 else policies[0], plant=a.plant, plants=plants,
-                                seeds=a.seeds, duration_s=a.duration)
+                                seeds=a.seeds, duration_s=a.duration, progress=not a.quiet)
         each = result.get("results", [result])
         print("\n\n".join(format_robustness(r) for r in each))
         if a.plot:
@@ -204,7 +204,7 @@ def cmd_benchmark(a: argparse.Namespace) -> int:
         if a.plot:
             check_target(a.plot, "--plot")
         result = run_controller_benchmark(policy=a.policy, plant=a.plant, seeds=a.seeds,
-                                          duration_s=a.duration, plot=a.plot)
+                                          duration_s=a.duration, plot=a.plot, progress=not a.quiet)
         print(format_front(result))
     if a.json:
         write_json(a.json, result)
@@ -262,7 +262,7 @@ def cmd_bench(a: argparse.Namespace) -> int:
     if a.which == "accuracy":
         from .benchmark.accuracy import format_accuracy, run_accuracy
 
-        result = run_accuracy(duration_s=a.duration, progress=True)
+        result = run_accuracy(duration_s=a.duration, progress=not a.quiet)
         print(format_accuracy(result))
     else:
         from .benchmark.speed import format_speed, run_speed
@@ -276,6 +276,7 @@ def cmd_bench(a: argparse.Namespace) -> int:
 
 def cmd_calibrate(a: argparse.Namespace) -> int:
     from . import calibrate
+    from .progress import Progress
 
     if a.out:
         check_target(a.out, "--out")
@@ -284,12 +285,15 @@ def cmd_calibrate(a: argparse.Namespace) -> int:
     _check_samples(3 * n_seeds * a.duration * 1000.0, f"calibrate: {n_seeds} seeds x 3 intensities x "
                    f"{a.duration:g} s batched", "shorten --duration or give fewer --seeds")
 
+    bar = Progress(a.maxiter, "calibrate", "eval", enabled=not a.quiet, lazy=True)
+
     def progress(n: int, best: float) -> None:
-        if n % 20 == 0:
-            print(f"  {n} evaluations, best cost {best:.3f}", file=sys.stderr, flush=True)
+        bar.note(f"best cost {best:.3f}")
+        bar.update(n - bar.n)
 
     report = calibrate.run(a.target, start, a.out, a.seeds or calibrate.CAL_SEEDS, a.duration, a.maxiter,
                            progress)
+    bar.close()
     for r, tfe, stx in zip(report["results"], report["paper"]["tfe"], report["paper"]["s_tx_mm"]):
         print(f"rms {r['rms_ms2']:.2f}: TFE {r['tfe']:.3f} (paper {tfe:.3f})  s_tx {r['s_tx_mm']:.1f} mm "
               f"(paper {stx:.1f})")
@@ -396,6 +400,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plants", metavar="A.yaml,B.yaml", help="(robustness) plant files to test on, beside the nominal")
     p.add_argument("--effects", metavar="SPEC;SPEC", help="(robustness) one plant per effect spec "
                    "NAME:key=value,... (as simulate --effect); default: each catalogue effect at its typical value")
+    p.add_argument("--quiet", action="store_true", help="(controllers, robustness) no progress output")
     p.set_defaults(func=cmd_benchmark)
 
     p = sub.add_parser("evaluate", help="TFE, s_tx and reward of an agent",
@@ -425,6 +430,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="(speed) shorter timing windows")
     p.add_argument("--duration", type=_positive, default=30.0, help="(accuracy) seconds per run (default 30)")
     p.add_argument("--json", metavar="OUT")
+    p.add_argument("--quiet", action="store_true", help="(accuracy) no progress output")
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("calibrate", help="calibrate a plant preset against the paper",
@@ -435,6 +441,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=_seeds, help="calibration seeds (default 11-18)")
     p.add_argument("--duration", type=_positive, default=120.0)
     p.add_argument("--maxiter", type=int, default=600, help="objective evaluations")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("train", help="train an RL damper policy (Stable-Baselines3)",

@@ -20,6 +20,7 @@ from .. import metrics
 from ..excitation import white_noise_batch
 from ..params import PlantParams, load_params
 from ..plant import kernel as K
+from ..progress import Progress
 from ..plant.effects import EFFECTS, apply_effects
 from .. import simulate as sim
 from ..filters import highpass_pole
@@ -90,12 +91,12 @@ def run_accuracy(duration_s: float = 30.0, seed: int = 7, plant: str = "paper",
                  progress: bool = False) -> dict[str, Any]:
     """Worst relative TFE and s_tx errors of every envelope plant under each of
     :data:`SCHEMES`, and the internal rate the default gives it."""
-    import sys
-
     model = load_params(plant)
     a_bases = white_noise_batch(list(INTENSITIES), duration_s, FS, [seed] * len(INTENSITIES))
     rows = []
-    for label, p in envelope_plants(model):
+    plants = envelope_plants(model)
+    bar = Progress(len(plants), "bench accuracy", "plant", enabled=progress)
+    for label, p in plants:
         ref = np.array(_criteria(p, a_bases, REF_SUB))
         n_default = K.substeps_for(K.pack(p, 0.0), 1.0 / FS, substeps(FS))
         row: dict[str, Any] = {"plant": label, "default_internal_hz": FS * n_default}
@@ -103,9 +104,9 @@ def run_accuracy(duration_s: float = 30.0, seed: int = 7, plant: str = "paper",
             err = np.abs(np.array(_criteria(p, a_bases, max(1, times * n_default), rule)) / ref - 1.0)
             row[name] = {"tfe": float(err[:, 0].max()), "s_tx": float(err[:, 1].max())}
         rows.append(row)
-        if progress:
-            print(f"  {label}: " + "  ".join(f"{n}: {row[n]['tfe']:.1e}/{row[n]['s_tx']:.1e}" for n in SCHEMES),
-                  file=sys.stderr, flush=True)
+        bar.note(f"{label}: " + "  ".join(f"{n}: {row[n]['tfe']:.1e}/{row[n]['s_tx']:.1e}" for n in SCHEMES))
+        bar.update()
+    bar.close()
     worst = {n: {k: max(r[n][k] for r in rows) for k in ("tfe", "s_tx")} for n in SCHEMES}
     return {"fs_hz": FS, "reference_hz": REF_SUB * FS, "schemes": list(SCHEMES), "duration_s": duration_s,
             "loads_kg": list(LOADS), "rms_ms2": list(INTENSITIES), "tolerance": TOLERANCE, "rows": rows,

@@ -22,6 +22,7 @@ import numpy as np
 from ..excitation import white_noise_batch
 from ..memory import BATCH_BYTES_PER_SAMPLE, check_memory
 from ..params import load_params
+from ..progress import Progress
 from ..simulate import Controller, Setup, rollout_criteria
 
 FRONT_LOADS = (55.0, 90.0)
@@ -118,6 +119,7 @@ def run_controller_benchmark(policy: str | None = None, plant: str = "paper", se
     setup = Setup(fs=1000.0, control_hz=control_hz)
     sweep = classical_sweep(params)
     points_out = []
+    bar = Progress(len(loads) * len(rms_values), "benchmark controllers", "point", enabled=progress)
     for load in loads:
         for r in rms_values:
             n = len(sweep) * len(seeds)
@@ -132,10 +134,9 @@ def run_controller_benchmark(policy: str | None = None, plant: str = "paper", se
             if agent is not None:
                 point["policy"] = policy_point(agent, env_kwargs, exc[r], load, seeds, classical, run_episode)
             points_out.append(point)
-            if progress:
-                import sys
-
-                print(f"  {load:g} kg, {r:.2f} m/s^2 done", file=sys.stderr, flush=True)
+            bar.note(f"{load:g} kg, {r:.2f} m/s^2 done")
+            bar.update()
+    bar.close()
     result: dict[str, Any] = {"plant": plant, "seeds": seeds, "duration_s": duration_s, "control_hz": control_hz,
                               "win_margin": WIN_MARGIN, "points": points_out, "policy": policy}
     if agent is not None:

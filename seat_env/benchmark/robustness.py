@@ -12,13 +12,13 @@ points but one and nowhere above it by more than 0.01.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
 from ..params import PlantParams, load_params
+from ..progress import Progress
 from ..plant.effects import EFFECTS, apply_effects, parse_effect_spec
 from .controllers import FRONT_LOADS, FRONT_RMS, WIN_MARGIN, run_controller_benchmark
 
@@ -75,6 +75,7 @@ def run_robustness(policy: str | Sequence[str], plant: str = "paper", plants: li
     plants = plants if plants is not None else default_plants(model)
     rows: list[list[dict]] = [[] for _ in agents]
     per_plant: list[list[dict]] = [[] for _ in agents]
+    bar = Progress(len(plants) * len(agents), "benchmark robustness", "plant x policy", enabled=progress, lazy=True)
     for label, spec, truth in plants:
         res = run_controller_benchmark(plant=plant, seeds=seeds, duration_s=duration_s, loads=loads,
                                        rms_values=rms_values, progress=False, truth=truth, agent=agents[0])
@@ -90,8 +91,9 @@ def run_robustness(policy: str | Sequence[str], plant: str = "paper", plants: li
                                 "s_tx_mm": q["s_tx_mm"], "front_tfe": q["front_tfe"], "margin": q["margin"],
                                 "front_extrapolated": q["front_extrapolated"]})
             per_plant[k].append({"plant": label, "spec": spec, **verdict(margins)})
-            if progress:
-                print(f"  {label}: {policies[k]}: worst margin {min(margins):+.3f}", file=sys.stderr, flush=True)
+            bar.note(f"{label}: {policies[k]}: worst margin {min(margins):+.3f}")
+            bar.update()
+    bar.close()
     out = [{"policy": str(p), "model": plant, "seeds": res["seeds"], "duration_s": res["duration_s"],
             "control_hz": res["control_hz"], "win_margin": WIN_MARGIN, "loss_margin": LOSS_MARGIN,
             "plants": per_plant[k], "rows": rows[k], "all_plants_meet_bar": all(x["meets_bar"] for x in per_plant[k])}

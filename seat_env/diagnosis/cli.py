@@ -46,7 +46,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="largest number of components of a compound explanation, 1-3 (default 3)")
     p.add_argument("--quick", action="store_true", help="smaller fit budget (faster, less thorough)")
     p.add_argument("--workers", type=int, metavar="N", help="fit processes (default: up to 2)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", "--no-progress", dest="no_progress", action="store_true",
+                   help="no progress output (a bar on a terminal, a few lines otherwise)")
     p.set_defaults(func=cmd_diagnose)
     return p
 

@@ -36,7 +36,6 @@ import math
 import multiprocessing as mp
 import os
 import queue as queue_mod
-import sys
 import warnings
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -330,15 +329,14 @@ def default_workers() -> int:
 def run_tasks(tasks: Sequence[tuple], budget: Budget, workers: int | None = None, progress: bool = True,
               desc: str = "fitting candidates", bar=None) -> list[dict[str, Any]]:
     """Run fit tasks ``(model, nominal, problem, tag[, starts])``; results in task order."""
-    from tqdm import tqdm
+    from ..progress import Progress
 
     tasks = [tuple(t) + (None,) * (5 - len(t)) for t in tasks]
     workers = default_workers() if workers is None else max(1, int(workers))
     total = sum(task_evaluations(t, budget) for t in tasks)
     own_bar = bar is None
     if own_bar:
-        bar = tqdm(total=total, desc=desc, unit="sim", file=sys.stderr, disable=not progress, leave=False,
-                   mininterval=0.5)
+        bar = Progress(total, desc, "sim", enabled=progress, leave=False, mininterval=0.5)
     try:
         if workers == 1 or len(tasks) == 1:
             return [dict(fit_model(e, p, r, budget, bar.update, st), tag=tag) for e, p, r, tag, st in tasks]
