@@ -1,11 +1,24 @@
 """Shared fixtures. Tests that need ../shared (the paper, the specs, real data) skip
-with a reason where it is absent; nothing the package ships reads it."""
+with a reason where it is absent; nothing the package ships reads it.
+
+The suite is hermetic: what runs on the machine and the user's environment never
+change a result. At import (before any test module imports numba, Ray or
+matplotlib, which read their settings then) this file removes the variables that
+steer those libraries, the thread pools, tqdm and seat-env itself
+(:data:`SCRUBBED_PREFIXES`), and points Ray's temp dir (where ``ray start`` leaves
+``ray_current_cluster``), matplotlib's and the XDG config and cache folders at a
+private temp dir; the session fixture :func:`hermetic_environment` removes it at
+the end (or at exit). Subprocesses the tests start inherit all of this.
+"""
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +26,39 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("SEAT_ENV_SHARED", ROOT.parent / "shared"))
+
+#: Variables that change what numba, Ray/Tune, the BLAS and OpenMP pools, tqdm, Python's
+#: warnings and seat-env do; removed for the suite (SEAT_ENV_SHARED, where the shared data
+#: lives, stays).
+SCRUBBED_PREFIXES = ("RAY_", "TUNE_", "NUMBA_", "OMP_", "GOMP_", "KMP_", "MKL_", "OPENBLAS_", "TQDM_",
+                     "SEAT_ENV_", "MPL", "XDG_", "PYTHONWARNINGS", "COLUMNS", "LINES")
+KEPT = ("SEAT_ENV_SHARED",)
+
+
+def _hermetic_environment() -> Path:
+    """Scrub ``os.environ`` and point the caches at a new private folder (returned; short,
+    because Ray's socket paths under it must stay below the Unix limit)."""
+    for name in [k for k in os.environ if k.startswith(SCRUBBED_PREFIXES) and k not in KEPT]:
+        del os.environ[name]
+    root = Path(tempfile.mkdtemp(prefix="se-", dir="/tmp" if os.path.isdir("/tmp") else None))
+    for name, sub in (("RAY_TMPDIR", "r"), ("MPLCONFIGDIR", "mpl"), ("XDG_CACHE_HOME", "cache"),
+                      ("XDG_CONFIG_HOME", "config"), ("XDG_DATA_HOME", "data")):
+        (root / sub).mkdir()
+        os.environ[name] = str(root / sub)
+    os.environ.update(MPLBACKEND="Agg", RAY_USAGE_STATS_ENABLED="0", COLUMNS="100")
+    atexit.register(shutil.rmtree, root, True)  # also in an xdist controller, which runs no fixture
+    return root
+
+
+HERMETIC_ROOT = _hermetic_environment()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def hermetic_environment():
+    """The private folder of this test process (see the module docstring); removed at the end."""
+    assert "RAY_ADDRESS" not in os.environ and os.environ["RAY_TMPDIR"].startswith(str(HERMETIC_ROOT))
+    yield HERMETIC_ROOT
+    shutil.rmtree(HERMETIC_ROOT, ignore_errors=True)
 
 
 def shared_path(*parts: str) -> Path:

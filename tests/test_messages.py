@@ -70,6 +70,23 @@ def test_diagnosis_module_bad_input_is_one_line(tmp_path):
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
 
 
+def wait_until_numba_loaded(proc: subprocess.Popen, limit_s: float = 300.0) -> None:
+    """Return once ``proc`` has mapped llvmlite: numba loads only inside a command
+    that simulates, so the command is running then (Linux; elsewhere a fixed wait)."""
+    maps = f"/proc/{proc.pid}/maps"
+    if not os.path.exists(maps):
+        time.sleep(4.0)
+        return
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < limit_s:
+        assert proc.poll() is None, "the command ended before the interrupt"
+        with open(maps) as fh:
+            if "llvmlite" in fh.read():
+                return
+        time.sleep(0.1)
+    raise AssertionError(f"the command did not load numba in {limit_s:g} s")
+
+
 def test_ctrl_c_is_exit_130_without_traceback(tmp_path):
     exe = os.path.join(os.path.dirname(sys.executable), "seat-env")
     # a terminal's process gets SIGINT at its default; a test runner's worker may ignore it, and an
@@ -77,7 +94,7 @@ def test_ctrl_c_is_exit_130_without_traceback(tmp_path):
     proc = subprocess.Popen([exe, "benchmark", "paper", "--duration", "600"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True, cwd=tmp_path,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    time.sleep(4.0)
+    wait_until_numba_loaded(proc)  # inside the command, however long a busy machine takes to get there
     os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130 and err.strip().splitlines() == ["seat-env: interrupted"], err

@@ -3,7 +3,6 @@ and its memory: each case of issue 11 as a user meets it."""
 
 import json
 import shutil
-import time
 import tracemalloc
 import warnings
 
@@ -18,6 +17,15 @@ from seat_env.simulate import Controller, simulate
 from conftest import run_cli
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*spectra will be coarse:seat_env.runs.RunWarning")
+
+
+def bytes_read() -> int | None:
+    """Bytes this process has read through system calls so far (Linux; None elsewhere)."""
+    try:
+        with open("/proc/self/io") as fh:
+            return int(next(x for x in fh if x.startswith("rchar:")).split()[1])
+    except (OSError, StopIteration):
+        return None
 
 
 @pytest.fixture(scope="module")
@@ -170,13 +178,15 @@ def test_a_binary_file_is_refused_at_once(tmp_path, runs_dir):
     with open(tmp_path / "r1.csv", "wb") as fh:
         fh.truncate(200 << 20)  # 200 MB of NULs (sparse)
     shutil.copy(runs_dir / "r1.json", tmp_path / "r1.json")
-    t0 = time.perf_counter()
+    before = bytes_read()
     tracemalloc.start()
     with pytest.raises(RunFormatError, match="not a text file"):
         read_run(tmp_path / "r1")
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    assert time.perf_counter() - t0 < 1.0 and peak < 5 << 20
+    assert peak < 5 << 20
+    if before is not None:  # at once: the reader looked at the head of the file only
+        assert bytes_read() - before < 5 << 20
 
 
 def test_reading_stays_within_the_stated_multiple_of_the_file_size(paper, tmp_path):
@@ -212,18 +222,24 @@ def test_memory_budget_refuses_in_one_line_naming_the_option(runs_dir, monkeypat
     (["benchmark", "robustness", "--policy", "agents/pretrained/best.zip", "--duration", "1e6"], "--duration"),
     (["train", "--algo", "ppo", "--n-envs", "100000000", "--no-progress"], "--n-envs"),
 ])
-def test_commands_estimate_their_memory_before_allocating(argv, words, tmp_path, capsys):
-    """Each refuses in one line, at once, naming the option that would help."""
+def test_commands_estimate_their_memory_before_allocating(argv, words, tmp_path, capsys, monkeypatch):
+    """Each refuses in one line, at once (no excitation drawn, no simulation run, no
+    training env built), naming the option that would help."""
+    from seat_env._agents import agents_module
+    from seat_env.benchmark import controllers
     from seat_env.cli import main
 
-    t0 = time.perf_counter()
+    work = []
+    for owner, name in ((controllers, "_episode_excitations"), (controllers, "rollout_criteria"),
+                        (agents_module("train"), "make_vec_env")):
+        monkeypatch.setattr(owner, name, lambda *a, _name=name, **k: work.append(_name))
     tracemalloc.start()
     assert main(argv + (["--logdir", str(tmp_path / "run")] if argv[0] == "train" else [])) == 2
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and words in err[0] and "budget" in err[0], err
-    assert peak < 200 << 20 and time.perf_counter() - t0 < 60.0
+    assert peak < 200 << 20 and work == []
     assert not (tmp_path / "run").exists()
 
 
