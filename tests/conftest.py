@@ -5,16 +5,18 @@ The suite is hermetic: what runs on the machine and the user's environment never
 change a result. At import (before any test module imports numba, Ray or
 matplotlib, which read their settings then) this file removes the variables that
 steer those libraries, the thread pools, tqdm and seat-env itself
-(:data:`SCRUBBED_PREFIXES`), and points Ray's temp dir (where ``ray start`` leaves
+(:data:`SCRUBBED_PREFIXES`), points Ray's temp dir (where ``ray start`` leaves
 ``ray_current_cluster``), matplotlib's and the XDG config and cache folders at a
-private temp dir; the session fixture :func:`hermetic_environment` removes it at
-the end (or at exit). Subprocesses the tests start inherit all of this.
+private temp dir, and gives Ray a token of the session's own (not the user's
+``~/.ray/auth_token``); the session fixture :func:`hermetic_environment` removes the
+folder at the end (or at exit). Subprocesses the tests start inherit all of this.
 """
 
 from __future__ import annotations
 
 import atexit
 import os
+import secrets
 import shutil
 import subprocess
 import sys
@@ -45,7 +47,9 @@ def _hermetic_environment() -> Path:
                       ("XDG_CONFIG_HOME", "config"), ("XDG_DATA_HOME", "data")):
         (root / sub).mkdir()
         os.environ[name] = str(root / sub)
-    os.environ.update(MPLBACKEND="Agg", RAY_USAGE_STATS_ENABLED="0", COLUMNS="100")
+    # Ray's token otherwise comes from (and a local Ray writes) the user's ~/.ray/auth_token
+    os.environ.update(MPLBACKEND="Agg", RAY_USAGE_STATS_ENABLED="0", RAY_AUTH_TOKEN=secrets.token_hex(32),
+                      COLUMNS="100")
     atexit.register(shutil.rmtree, root, True)  # also in an xdist controller, which runs no fixture
     return root
 

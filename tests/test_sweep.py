@@ -1,5 +1,11 @@
 """`seat-env sweep` on a local Ray (2 CPUs): outputs, refusals, the missing-Ray line,
-validation scoring against the front benchmark, and the two fault tests (slow)."""
+validation scoring against the front benchmark, and the two fault tests (slow).
+
+Which Ray: the end-to-end sweep runs on a machine in the state that used to break
+it (a live head started by ``ray start``, a stale ``ray_current_cluster`` file,
+``RAY_ADDRESS`` naming a dead address) and must start its own Ray and say so;
+``--address`` joins the live head; unreachable addresses are one line and exit 2.
+Every Ray here lives in a private temp dir and is stopped by its test."""
 
 from __future__ import annotations
 
@@ -7,8 +13,10 @@ import csv
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -37,8 +45,57 @@ def sweep_cmd(cfg: Path, out: Path, *extra: str) -> list[str]:
     return [str(exe), "sweep", str(cfg), "--out", str(out), "--quiet", *extra]
 
 
-def env() -> dict:
-    return {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
+def env(**extra: str) -> dict:
+    return {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", **extra}
+
+
+#: An address where no Ray runs (nothing listens on port 1).
+DEAD = "127.0.0.1:1"
+LOCAL_LINE = "Ray: local, started for this run, 2 CPUs"
+
+
+def free_ports(n: int) -> list[int]:
+    socks = [socket.socket() for _ in range(n)]
+    for s in socks:
+        s.bind(("127.0.0.1", 0))
+    ports = [s.getsockname()[1] for s in socks]
+    for s in socks:
+        s.close()
+    return ports
+
+
+def stale_temp_dir(root: Path) -> Path:
+    """A Ray temp dir (for RAY_TMPDIR) whose ``ray_current_cluster`` names a dead head, as a
+    head that crashed without ``ray stop`` leaves it."""
+    (root / "ray").mkdir(parents=True)
+    (root / "ray" / "ray_current_cluster").write_text(DEAD)
+    return root
+
+
+@pytest.fixture(scope="module")
+def live_head(hermetic_environment):
+    """A Ray head as a cluster user starts it (``ray start --head``, 1 CPU), in a private
+    temp dir and on free ports; yields ``(its address, its RAY_TMPDIR)`` and is stopped at
+    the end (SIGTERM to the blocking ``ray start``, then whatever is left of its session)."""
+    root = Path(tempfile.mkdtemp(prefix="head-", dir=hermetic_environment))
+    dash, client, agent = free_ports(3)
+    cmd = [str(Path(sys.executable).with_name("ray")), "start", "--head", "--block", "--port=0", "--num-cpus=1",
+           f"--temp-dir={root / 'ray'}", "--include-dashboard=false", "--disable-usage-stats",
+           f"--dashboard-port={dash}", f"--ray-client-server-port={client}", f"--dashboard-agent-listen-port={agent}"]
+    with open(root / "head.log", "wb") as log:
+        proc = subprocess.Popen(cmd, env=env(RAY_TMPDIR=str(root)), stdout=log, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+    try:
+        recorded = root / "ray" / "ray_current_cluster"
+        wait_for(lambda: recorded.is_file() and recorded.read_text().strip(), 240, proc)
+        yield recorded.read_text().strip(), root
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=90)
+        except subprocess.TimeoutExpired:
+            pass
+        kill_session(proc)
 
 
 def kill_session(proc: subprocess.Popen) -> None:
@@ -196,11 +253,18 @@ def test_train_continues_from_a_saved_model_and_runs_extra_callbacks(tmp_path):
 # ----------------------------------------------------------------------------- on a local Ray
 
 @pytest.mark.xdist_group("ray")
-def test_two_trial_sweep_end_to_end(tmp_path):
+def test_two_trial_sweep_end_to_end(tmp_path, live_head, hermetic_environment):
+    """On a machine with a live head (1 CPU), a stale ray_current_cluster and RAY_ADDRESS
+    naming a dead address, the sweep starts its own Ray (2 CPUs) and says so first."""
     out = tmp_path / "out"
-    res = subprocess.run(sweep_cmd(tiny_config(tmp_path, 4096), out, "--num-cpus", "2"), capture_output=True,
-                         text=True, env=env(), timeout=600)
+    machine = env(RAY_TMPDIR=str(stale_temp_dir(hermetic_environment / "stale")), RAY_ADDRESS=DEAD)
+    cmd = [c for c in sweep_cmd(tiny_config(tmp_path, 4096), out, "--num-cpus", "2") if c != "--quiet"]
+    res = subprocess.run(cmd, capture_output=True, text=True, env=machine, timeout=600)
     assert res.returncode == 0, res.stderr[-2000:]
+    assert res.stdout.splitlines()[0] == f"{LOCAL_LINE}; RAY_ADDRESS={DEAD} not used (--address auto joins it)"
+    progress = [x for x in res.stderr.splitlines() if x.startswith("sweep: ")]  # stderr is no terminal: lines
+    assert "\r" not in res.stderr and progress[0] == "sweep: start, 8192 step", res.stderr[-2000:]
+    assert progress[-1].startswith("sweep: done, 8192 step in ") and len(progress) <= 11
     record = assert_all_done_once(out, 2)
     assert "2 of 2 trials done" in res.stdout and "| shipped | 2 of 2 |" in res.stdout and " ± " in res.stdout
     for t in record["trials"]:
@@ -220,6 +284,52 @@ def test_two_trial_sweep_end_to_end(tmp_path):
 
     scored = score(PolicyAgent.load(out / "best.zip"), json.loads((out / "front.json").read_text()))
     assert np.isclose(scored["summary"]["worst_margin"], best["worst_margin"], atol=1e-9)
+
+
+@pytest.mark.xdist_group("ray")
+def test_local_ray_beside_a_live_head_and_address_auto_joins_it(live_head):
+    """connect (the sweep's): no address starts a Ray of its own (2 CPUs) though the latest
+    ray start here is a live head; --address auto (from the head's ray_current_cluster) and
+    RAY_ADDRESS join that head (1 CPU)."""
+    address, root = live_head
+    code = ("import sys, ray\nfrom seat_env.sweep.cluster import connect\n"
+            "for a, n in ((None, 2), ('auto', None)):\n"
+            "    info = connect(a, n)\n"
+            "    print(info.line(), ray.get_runtime_context().gcs_address, sep='|', flush=True)\n"
+            "    ray.shutdown()\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env(RAY_TMPDIR=str(root)),
+                         timeout=400)
+    assert res.returncode == 0, res.stderr[-2000:]
+    (local, local_gcs), (joined, joined_gcs) = [line.split("|") for line in res.stdout.splitlines()]
+    assert local == LOCAL_LINE and local_gcs != address
+    recorded = root / "ray" / "ray_current_cluster"
+    assert joined == f"Ray: cluster at {address} (from {recorded}, read by --address auto), 1 CPU"
+    assert joined_gcs == address
+    code = "from seat_env.sweep.cluster import connect\nprint(connect('auto').line())"
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env=env(RAY_ADDRESS=address), timeout=400)
+    assert res.stdout.strip() == f"Ray: cluster at {address} (from RAY_ADDRESS, read by --address auto), 1 CPU", \
+        res.stderr[-2000:]
+
+
+@pytest.mark.parametrize("flag, environ, says", [
+    ("auto", {"RAY_ADDRESS": DEAD}, f"at {DEAD} (from RAY_ADDRESS, read by --address auto)"),
+    ("auto", {"RAY_TMPDIR": "STALE"}, f"at {DEAD} (from STALE/ray/ray_current_cluster, read by --address auto)"),
+    (DEAD, {}, f"at {DEAD} (from --address)"),
+    ("ray://127.0.0.1:1", {"RAY_ADDRESS": "10.0.0.1:6379"}, "at ray://127.0.0.1:1 (from --address)"),
+    ("nohost", {}, "'nohost' (from --address) is not HOST:PORT"),
+])
+def test_an_unreachable_address_is_one_line_naming_it_and_its_source(tmp_path, monkeypatch, capsys, flag, environ,
+                                                                       says):
+    for k, v in environ.items():
+        monkeypatch.setenv(k, str(stale_temp_dir(tmp_path / "t")) if v == "STALE" else v)
+        says = says.replace("STALE", str(tmp_path / "t"))
+    out = tmp_path / "out"
+    assert cli_main(["sweep", str(tiny_config(tmp_path, 2048)), "--address", flag, "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and says in err[0], err
+    assert not out.exists() and captured.out == ""
 
 
 @pytest.mark.slow

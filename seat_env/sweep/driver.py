@@ -7,6 +7,10 @@ and, at the end, ``results.csv``, ``results.json``, ``best.zip`` and ``best.md``
 Tune's ``FailureConfig`` retries a trial whose worker died from its last
 checkpoint; ``--resume`` restores the experiment (``Tuner.restore``) and runs
 only the trials that had not finished.
+
+Which Ray: without ``--address`` a local Ray started for this run, whatever else
+runs on the machine; with ``--address`` that cluster (:mod:`.cluster`). The first
+line of output says which, and the CPUs it sees.
 """
 
 from __future__ import annotations
@@ -17,10 +21,11 @@ import logging
 import shlex
 import sys
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from ..atomic import check_target, write_json
 from ..errors import InputError
+from .cluster import ClusterInfo, connect
 
 MISSING_RAY = 'seat-env sweep needs Ray Tune: pip install -c constraints.txt "seat-env[sweep]"'
 EXPERIMENT = "tune"
@@ -79,11 +84,9 @@ def _trainable(spec: dict, front: dict, experiment_dir: Path):
                                {"cpu": spec["cpus_per_trial"]})
 
 
-def _prepare(out: Path, spec: dict, resume: bool, progress: bool) -> dict:
-    """Check ``out`` against ``--resume``, write ``sweep.json`` and ``front.json`` on a
-    fresh start; returns the validation front."""
-    from .validation import validation_front
-
+def _check_out(out: Path, spec: dict, resume: bool) -> dict | None:
+    """Check ``out`` against ``--resume``; returns the saved validation front on a resume,
+    None on a fresh start (nothing is written)."""
     saved = out / "sweep.json"
     if resume:
         if not saved.is_file():
@@ -96,19 +99,29 @@ def _prepare(out: Path, spec: dict, resume: bool, progress: bool) -> dict:
     if out.exists() and any(out.iterdir()):
         what = "holds a sweep (add --resume to continue it)" if saved.is_file() else "exists and is not empty"
         raise InputError(f"{out}: --out {what}; choose another --out")
+    return None
+
+
+def _start(out: Path, spec: dict, progress: bool) -> dict:
+    """Compute the validation front and write ``front.json`` and ``sweep.json``."""
+    from .validation import validation_front
+
     if progress:
         print(f"classical front on validation seeds {spec['validation']['seeds']} ...", file=sys.stderr, flush=True)
     front = validation_front(spec["validation"])
     write_json(out / "front.json", front)
-    write_json(saved, {"spec": spec})
+    write_json(out / "sweep.json", {"spec": spec})
     return front
 
 
 def run_sweep(config: str, trials: int | None = None, total_timesteps: int | None = None,
               address: str | None = None, num_cpus: int | None = None, out: str | None = None,
-              resume: bool = False, progress: bool = True, command: str = "") -> tuple[dict, bool]:
-    """Run (or resume) the sweep; returns the ``results.json`` record and whether
-    every trial ended (False after an interruption)."""
+              resume: bool = False, progress: bool = True, command: str = "",
+              on_connect: Callable[[ClusterInfo], None] | None = None) -> tuple[dict, bool]:
+    """Run (or resume) the sweep on a local Ray (``address`` None) or the cluster at
+    ``address`` (:func:`.cluster.connect`; ``on_connect`` gets its :class:`ClusterInfo`
+    before any trial runs); returns the ``results.json`` record and whether every
+    trial ended (False after an interruption)."""
     require_ray()
     from .spec import check_against_training, load_spec
 
@@ -121,51 +134,67 @@ def run_sweep(config: str, trials: int | None = None, total_timesteps: int | Non
     out_dir = Path(out) if out else DEFAULT_ROOT / spec["name"]
     check_target(out_dir, "--out", folder=True)
     out_dir = out_dir.resolve()
-    front = _prepare(out_dir, spec, resume, progress)
+    front = _check_out(out_dir, spec, resume)
 
     import ray
+
+    info = connect(address, num_cpus)
+    try:
+        if on_connect is not None:
+            on_connect(info)
+        if info.local and info.cpus < spec["cpus_per_trial"]:
+            raise InputError(f"the local Ray has {info.cpus:g} CPUs, fewer than cpus_per_trial "
+                             f"{spec['cpus_per_trial']}")
+        if front is None:
+            front = _start(out_dir, spec, progress)
+        record, ended = _tune(out_dir, spec, front, resume, progress, command)
+    finally:
+        ray.shutdown()
+    return record, ended
+
+
+def _tune(out_dir: Path, spec: dict, front: dict, resume: bool, progress: bool, command: str) -> tuple[dict, bool]:
+    """Fit (or restore and continue) the Tune experiment in ``out_dir`` on the connected Ray;
+    write the outputs."""
     from ray import tune
     from ray.tune.search.basic_variant import BasicVariantGenerator
 
+    from ..progress import is_terminal
     from .results import format_summary, rows_from_grid, write_outputs
+    from .tune_progress import TimestepsProgress
 
-    init = dict(include_dashboard=False, log_to_driver=False, logging_level="ERROR")
-    if address:
-        ray.init(address=address, **init)
+    path = str(out_dir / EXPERIMENT)
+    trainable = _trainable(spec, front, out_dir / EXPERIMENT)
+    tables = progress and is_terminal(sys.stdout)  # Tune's status tables; plain progress lines elsewhere
+    callbacks = [TimestepsProgress(spec)] if progress and not tables else []
+    if resume and tune.Tuner.can_restore(path):
+        tuner = tune.Tuner.restore(path, trainable=trainable, resume_unfinished=True, resume_errored=True)
     else:
-        ray.init(num_cpus=num_cpus, **init)
+        tuner = tune.Tuner(
+            trainable, param_space=_space(spec, tune),
+            tune_config=tune.TuneConfig(metric=spec["metric"], mode="max", num_samples=spec["samples"],
+                                        scheduler=_scheduler(spec), reuse_actors=False,
+                                        search_alg=BasicVariantGenerator(constant_grid_search=True,
+                                                                         random_state=spec["first_seed"])),
+            run_config=tune.RunConfig(name=EXPERIMENT, storage_path=str(out_dir), verbose=1 if tables else 0,
+                                      callbacks=callbacks,
+                                      failure_config=tune.FailureConfig(max_failures=spec["max_failures"]),
+                                      checkpoint_config=tune.CheckpointConfig(num_to_keep=2)))
+    watch = _Interruption()
+    tune_log = logging.getLogger("ray.tune.tune")
+    level, propagate = tune_log.level, tune_log.propagate
+    tune_log.setLevel(logging.WARNING)
+    tune_log.propagate = False
+    tune_log.addHandler(watch)
     try:
-        path = str(out_dir / EXPERIMENT)
-        trainable = _trainable(spec, front, out_dir / EXPERIMENT)
-        if resume and tune.Tuner.can_restore(path):
-            tuner = tune.Tuner.restore(path, trainable=trainable, resume_unfinished=True, resume_errored=True)
-        else:
-            tuner = tune.Tuner(
-                trainable, param_space=_space(spec, tune),
-                tune_config=tune.TuneConfig(metric=spec["metric"], mode="max", num_samples=spec["samples"],
-                                            scheduler=_scheduler(spec), reuse_actors=False,
-                                            search_alg=BasicVariantGenerator(constant_grid_search=True,
-                                                                             random_state=spec["first_seed"])),
-                run_config=tune.RunConfig(name=EXPERIMENT, storage_path=str(out_dir), verbose=1 if progress else 0,
-                                          failure_config=tune.FailureConfig(max_failures=spec["max_failures"]),
-                                          checkpoint_config=tune.CheckpointConfig(num_to_keep=2)))
-        watch = _Interruption()
-        tune_log = logging.getLogger("ray.tune.tune")
-        level, propagate = tune_log.level, tune_log.propagate
-        tune_log.setLevel(logging.WARNING)
-        tune_log.propagate = False
-        tune_log.addHandler(watch)
-        try:
-            grid = tuner.fit()
-        finally:
-            tune_log.removeHandler(watch)
-            tune_log.setLevel(level)
-            tune_log.propagate = propagate
-        ended = grid.num_terminated + grid.num_errors == len(grid) and not watch.seen
-        rows = rows_from_grid(grid, ended=ended, early_stopping=spec["scheduler"] is not None)
-        record = write_outputs(out_dir, rows, spec, front, command)
+        grid = tuner.fit()
     finally:
-        ray.shutdown()
+        tune_log.removeHandler(watch)
+        tune_log.setLevel(level)
+        tune_log.propagate = propagate
+    ended = grid.num_terminated + grid.num_errors == len(grid) and not watch.seen
+    rows = rows_from_grid(grid, ended=ended, early_stopping=spec["scheduler"] is not None)
+    record = write_outputs(out_dir, rows, spec, front, command)
     record["summary_table"] = format_summary(record["summary"], front)
     record["out"] = str(out_dir)
     return record, ended
@@ -179,11 +208,13 @@ def add_parser(sub) -> None:
     p.add_argument("config", metavar="CONFIG.yaml", help="a sweep config (path, or a name in configs/sweep)")
     p.add_argument("--trials", type=_positive_int, help="trials (seeds) per setting, overriding the config")
     p.add_argument("--total-timesteps", type=_positive_int, help="timesteps per trial, overriding the config")
-    p.add_argument("--address", help="a running Ray cluster (e.g. auto, or ray://HEAD:10001); default: a local Ray")
+    p.add_argument("--address", help="join this running Ray cluster: auto (RAY_ADDRESS, else the latest ray start "
+                                     "here), HOST:PORT or ray://HOST:10001; default: a local Ray for this run only, "
+                                     "whatever else runs on the machine")
     p.add_argument("--num-cpus", type=_positive_int, help="CPUs of the local Ray (default: all)")
     p.add_argument("--out", metavar="DIR", help="output folder (default runs/sweeps/<config name>)")
     p.add_argument("--resume", action="store_true", help="continue the sweep in --out: only unfinished trials run")
-    p.add_argument("--quiet", action="store_true", help="no Tune progress output")
+    p.add_argument("--quiet", action="store_true", help="no progress output (Tune's status, the front's line)")
     p.set_defaults(func=cmd_sweep)
 
 
@@ -201,7 +232,8 @@ def cmd_sweep(a: argparse.Namespace) -> int:
     argv: Sequence[str] = sys.argv[1:] if sys.argv and sys.argv[0].endswith("seat-env") else []
     command = "seat-env " + " ".join(shlex.quote(x) for x in argv) if argv else f"seat-env sweep {a.config}"
     record, ended = run_sweep(a.config, a.trials, a.total_timesteps, a.address, a.num_cpus, a.out, a.resume,
-                              progress=not a.quiet, command=command)
+                              progress=not a.quiet, command=command,
+                              on_connect=lambda info: print(info.line(), flush=True))
     print(record["summary_table"])
     done = sum(r["status"] == "done" for r in record["trials"])
     print(f"{done} of {len(record['trials'])} trials done; wrote {record['out']}/results.csv, results.json"
