@@ -3,6 +3,8 @@
 :mod:`.spec` reads ``configs/sweep/*.yaml``; :mod:`.validation` scores a policy
 against the classical front on the validation seeds; :mod:`.trainable` is the
 Tune trial; :mod:`.results` writes the tables, ``best.zip`` and its card;
-:mod:`.driver` starts or resumes the Tune run. Importing this package imports
-neither Ray nor torch.
+:mod:`.driver` starts or resumes the Tune run; :mod:`.cluster` connects to Ray
+(a local Ray of the run's own, or a cluster at an address) and says which;
+:mod:`.tune_progress` reports a sweep's progress in logs. Importing this package
+imports neither Ray nor torch.
 """
