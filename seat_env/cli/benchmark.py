@@ -36,6 +36,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--effects", metavar="SPEC;SPEC", help="(robustness) one plant per effect spec "
                    "NAME:key=value,... (as simulate --effect); default: each catalogue effect at its typical value")
     p.add_argument("--quick", action="store_true", help="(speed) shorter timing windows")
+    o.add_quiet(p, "(controllers, robustness, accuracy) no progress output")
     p.set_defaults(func=run, memory_hint=HINT)
     return p
 
@@ -62,7 +63,7 @@ def robustness(a: argparse.Namespace) -> dict:
     plants = plants_from(load_params(a.plant), o.split_list(a.plants, ","), o.split_list(a.effects, ";"))
     policies = o.split_list(a.policy, ",")
     result = run_robustness(policies if len(policies) > 1 else policies[0], plant=a.plant, plants=plants,
-                            seeds=a.seeds, duration_s=a.duration)
+                            seeds=a.seeds, duration_s=a.duration, progress=not a.quiet)
     each = result.get("results", [result])
     print("\n\n".join(format_robustness(r) for r in each))
     if a.plot:
@@ -76,7 +77,7 @@ def controllers(a: argparse.Namespace) -> dict:
     if a.plot:
         check_target(a.plot, "--plot")
     result = run_controller_benchmark(policy=a.policy, plant=a.plant, seeds=a.seeds, duration_s=a.duration,
-                                      plot=a.plot)
+                                      plot=a.plot, progress=not a.quiet)
     print(format_front(result))
     return result
 
@@ -92,7 +93,7 @@ def speed(a: argparse.Namespace) -> dict:
 def accuracy(a: argparse.Namespace) -> dict:
     from ..benchmark.accuracy import format_accuracy, run_accuracy
 
-    result = run_accuracy(duration_s=a.duration or ACCURACY_DURATION_S, progress=True)
+    result = run_accuracy(duration_s=a.duration or ACCURACY_DURATION_S, progress=not a.quiet)
     print(format_accuracy(result))
     return result
 

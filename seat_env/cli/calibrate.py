@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from ..atomic import check_target
+from ..progress import Progress
 from . import options as o
 
 HINT = "shorten --duration or give fewer --seeds"
@@ -20,13 +20,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     o.add_seeds(p, help="calibration seeds (default 11-18)")
     o.add_duration(p, None, default=120.0)
     p.add_argument("--maxiter", type=int, default=600, help="objective evaluations")
+    o.add_quiet(p)
     p.set_defaults(func=run, memory_hint=HINT)
     return p
-
-
-def _progress(n: int, best: float) -> None:
-    if n % 20 == 0:
-        print(f"  {n} evaluations, best cost {best:.3f}", file=sys.stderr, flush=True)
 
 
 def run(a: argparse.Namespace) -> int:
@@ -38,8 +34,15 @@ def run(a: argparse.Namespace) -> int:
     n_seeds = len(a.seeds or calibrate.CAL_SEEDS)
     o.check_samples(3 * n_seeds * a.duration * 1000.0, f"calibrate: {n_seeds} seeds x 3 intensities x "
                     f"{a.duration:g} s batched", HINT)
+    bar = Progress(a.maxiter, "calibrate", "eval", enabled=not a.quiet, lazy=True)
+
+    def progress(n: int, best: float) -> None:
+        bar.note(f"best cost {best:.3f}")
+        bar.update(n - bar.n)
+
     report = calibrate.run(a.target, start, a.out, a.seeds or calibrate.CAL_SEEDS, a.duration, a.maxiter,
-                           _progress)
+                           progress)
+    bar.close()
     for r, tfe, stx in zip(report["results"], report["paper"]["tfe"], report["paper"]["s_tx_mm"]):
         print(f"rms {r['rms_ms2']:.2f}: TFE {r['tfe']:.3f} (paper {tfe:.3f})  s_tx {r['s_tx_mm']:.1f} mm "
               f"(paper {stx:.1f})")

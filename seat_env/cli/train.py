@@ -36,7 +36,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                                    "(the same as --set env.plant=...)")
     p.add_argument("--warm-start", metavar="POLICY.zip", help="start from this policy's network weights "
                                                               "(tensors only), e.g. to fine-tune on a randomised plant")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", "--no-progress", dest="no_progress", action="store_true",
+                   help="no progress output (a bar on a terminal, a few lines otherwise)")
     p.set_defaults(func=run, memory_hint=HINT)
     return p
 

@@ -3,13 +3,13 @@ evaluation (TensorBoard ``physical/*``), checkpoints, and stopping on a signal."
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from ...progress import Progress
 from .interrupt import StopOnSignal
 from .monitor import evaluate_policy_batch
 from .saving import save_policy
@@ -24,17 +24,15 @@ def _next_multiple(steps: int, every: int) -> int:
 
 
 class ProgressBar(BaseCallback):
-    """A tqdm bar on stderr up to ``total`` timesteps."""
+    """Progress up to ``total`` timesteps on stderr (:class:`seat_env.progress.Progress`:
+    a bar on a terminal, a few plain lines otherwise)."""
 
     def __init__(self, total: int, desc: str, enabled: bool = True):
         super().__init__()
         self.total, self.desc, self.enabled = total, desc, enabled
 
     def _on_training_start(self):
-        from tqdm import tqdm
-
-        self.bar = tqdm(total=self.total, unit="step", desc=self.desc, disable=not self.enabled,
-                        file=sys.stderr, smoothing=0.05, mininterval=2.0)
+        self.bar = Progress(self.total, self.desc, "step", enabled=self.enabled, smoothing=0.05, mininterval=2.0)
 
     def _on_step(self):
         done = min(self.num_timesteps, self.total)
