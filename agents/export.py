@@ -22,7 +22,7 @@ import numpy as np
 from seat_env.atomic import atomic_write, check_target, write_json
 from seat_env.deploy import CONTRACT_VERSION, INPUT, ONNX_NAME, OUTPUT, CONTRACT_NAME
 from seat_env.errors import InputError
-from seat_env.sensors import NO, OBS_NAMES
+from seat_env.sensors import OBS, OBS_NAMES
 
 from .policy import PolicyAgent, build_model
 
@@ -41,7 +41,7 @@ def _actor_module(agent: PolicyAgent):
     policy = build_model(agent.meta, agent.path).policy.double()
     algo = agent.meta["algo"]
     n = agent.history.n
-    scale = agent.obs_scale if agent.obs_scale is not None else np.ones(NO, np.float32)
+    scale = agent.obs_scale if agent.obs_scale is not None else np.ones(OBS.size, np.float32)
     lo, hi = agent.u_min, agent.u_max
 
     class Actor(torch.nn.Module):
@@ -76,7 +76,7 @@ def onnx_bytes(agent: PolicyAgent) -> bytes:
     import torch
 
     module = _actor_module(agent)
-    example = torch.zeros((2, NO * agent.history.n), dtype=torch.float32)
+    example = torch.zeros((2, OBS.size * agent.history.n), dtype=torch.float32)
     batch = torch.export.Dim("batch", min=1)
     log = logging.getLogger("torch.onnx")
     level = log.level
@@ -99,7 +99,7 @@ def contract(agent: PolicyAgent, onnx_sha: str, zip_sha: str) -> dict[str, Any]:
     return {
         "contract_version": CONTRACT_VERSION,
         "onnx": ONNX_NAME, "sha256": onnx_sha,
-        "input": {"name": INPUT, "dtype": "float32", "shape": ["batch", NO * n], "frame_stack": n,
+        "input": {"name": INPUT, "dtype": "float32", "shape": ["batch", OBS.size * n], "frame_stack": n,
                   "frames": "oldest first; at an episode's start the first observation repeated",
                   "observation": [{"index": i, "name": nm, "unit": u} for i, (nm, u) in
                                   enumerate(zip(OBS_NAMES, OBS_UNITS))],
@@ -151,7 +151,7 @@ def episode_inputs(agent: PolicyAgent, n: int, seed: int = 0) -> np.ndarray:
 
 def sb3_volts(agent: PolicyAgent, inputs: np.ndarray) -> np.ndarray:
     """SB3's deterministic actions in V for raw stacked inputs (a batch)."""
-    scale = agent.obs_scale if agent.obs_scale is not None else np.ones(NO, np.float32)
+    scale = agent.obs_scale if agent.obs_scale is not None else np.ones(OBS.size, np.float32)
     a, _ = agent.model.predict(inputs / np.tile(scale, agent.history.n), deterministic=True)
     return agent.volts(a)
 

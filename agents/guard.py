@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from seat_env.control import guard_u, skyhook_u
-from seat_env.sensors import O_V_ABS, O_V_REL, O_X_REL
+from seat_env.sensors import OBS
 from seat_env.simulate import Controller
 
 from .base import Agent
@@ -27,9 +27,9 @@ class StrokeGuardAgent(Agent):
         return cls(x_guard, params.u_min, params.u_max, on_skyhook, params.g_sky if g_sky is None else g_sky)
 
     def act(self, obs):
-        base = (skyhook_u(float(obs[O_V_ABS]), float(obs[O_V_REL]), self.g_sky, self.u_min, self.u_max)
+        base = (skyhook_u(float(obs[OBS.v_abs]), float(obs[OBS.v_rel]), self.g_sky, self.u_min, self.u_max)
                 if self.on_skyhook else self.u_min)
-        return np.array([guard_u(float(obs[O_X_REL]), float(obs[O_V_REL]), self.x_guard, base, self.u_max)],
+        return np.array([guard_u(float(obs[OBS.x_rel]), float(obs[OBS.v_rel]), self.x_guard, base, self.u_max)],
                         dtype=np.float32)
 
     def describe(self):

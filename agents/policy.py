@@ -21,7 +21,7 @@ from seat_env.errors import InputError
 
 from .base import Agent
 from seat_env.history import ObsHistory
-from seat_env.sensors import NO
+from seat_env.sensors import OBS
 
 META_NAME = "seat_env.json"
 ALGOS = ("ppo", "sac", "td3")
@@ -77,7 +77,7 @@ def model_description(model, policy: str = "MlpPolicy") -> dict[str, Any]:
 
 def obs_dim(meta: dict[str, Any]) -> int:
     """Length of the policy's input: six sensors times the frame stack."""
-    return NO * int(meta.get("frame_stack", 1))
+    return OBS.size * int(meta.get("frame_stack", 1))
 
 
 def build_model(meta: dict[str, Any], path: str | Path):
@@ -118,7 +118,7 @@ def widen_frames(source: dict, target: dict, frames_from: int, frames_to: int) -
     for key, t in target.items():
         s = source.get(key)
         if (s is not None and s.ndim == 2 and t.ndim == 2 and s.shape[0] == t.shape[0]
-                and s.shape[1] == NO * frames_from and t.shape[1] == NO * frames_to):
+                and s.shape[1] == OBS.size * frames_from and t.shape[1] == OBS.size * frames_to):
             w = t.new_zeros(t.shape)
             w[:, -s.shape[1]:] = s
             out[key] = w

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from seat_env.control import skyhook_u
-from seat_env.sensors import O_V_ABS, O_V_REL
+from seat_env.sensors import OBS
 from seat_env.simulate import Controller
 
 from .base import Agent
@@ -27,7 +27,7 @@ class SkyHookAgent(Agent):
         return cls(params.g_sky if g_sky is None else g_sky, params.u_min, params.u_max)
 
     def act(self, obs):
-        return np.array([skyhook_u(float(obs[O_V_ABS]), float(obs[O_V_REL]), self.g_sky, self.u_min,
+        return np.array([skyhook_u(float(obs[OBS.v_abs]), float(obs[OBS.v_rel]), self.g_sky, self.u_min,
                                    self.u_max)], dtype=np.float32)
 
     def describe(self):

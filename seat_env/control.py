@@ -5,7 +5,13 @@ observation vector of :mod:`seat_env.sensors` (never the plant's true state) and
 returns the commanded voltage before the driver's limits (eq. 7 is applied by
 the plant, and again here so the command itself stays in range).
 
-Law parameter vector ``L``: ``[code, u_const, g_sky, u_min, u_max, x_guard, guard_base]``.
+A law is two per-plant vectors: its parameters ``L`` (:data:`LAW`, packed by
+:func:`law_vector`) and its own state ``X`` (``law_state``), which the law may
+read and update at every decision; a batch stacks both with one row per plant.
+The laws here are stateless (their state has :func:`law_state_size` 0 slots);
+a law that carries a state (an observer, a predictor) declares its slots, and
+the closed loop keeps them zeroed from the run's start
+(:data:`seat_env.simulate.step.LOOP_STATE`'s ``law_state`` tail).
 """
 
 from __future__ import annotations
@@ -13,11 +19,24 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .sensors import O_V_ABS, O_V_REL, O_X_REL
+from .layout import Layout
+from .sensors import OBS
 
+#: Codes of the laws (slot ``code`` of :data:`LAW`).
 LAW_CONSTANT, LAW_SKYHOOK, LAW_GUARD = 0, 1, 2
-L_CODE, L_U, L_G_SKY, L_U_MIN, L_U_MAX, L_X_GUARD, L_GUARD_BASE = range(7)
-NL = 7
+LAW_CODES = {"constant": LAW_CONSTANT, "skyhook": LAW_SKYHOOK, "guard": LAW_GUARD}
+
+#: A law's parameter vector.
+LAW = Layout(
+    "law parameters",
+    ("code", "which law (LAW_CODES)"),
+    ("u_const", "the constant law's voltage, V"),
+    ("g_sky", "sky-hook gain, V s/m (eq. 6)"),
+    ("u_min", "lowest command, V (eq. 7)"),
+    ("u_max", "highest command, V (eq. 7)"),
+    ("x_guard", "stroke guard's threshold, m"),
+    ("guard_on_skyhook", "1: the guard acts on top of sky-hook, 0: of u_min"),
+)
 
 
 @njit(cache=True)
@@ -51,28 +70,35 @@ def guard_u(x_rel, v_rel, x_guard, base_u, u_max):
 
 
 @njit(cache=True)
-def law_u(L, obs):
-    """Voltage of the law described by ``L`` for observation ``obs``."""
-    code = int(L[L_CODE])
-    u_min = L[L_U_MIN]
-    u_max = L[L_U_MAX]
+def law_u(L, obs, X):
+    """Voltage of the law described by ``L`` for observation ``obs``; ``X`` is the
+    law's state (:func:`law_state_size` slots, updated in place by a law that has one)."""
+    code = int(L[LAW.code])
+    u_min = L[LAW.u_min]
+    u_max = L[LAW.u_max]
     if code == LAW_CONSTANT:
-        return saturate(L[L_U], u_min, u_max)
-    sky = skyhook_u(obs[O_V_ABS], obs[O_V_REL], L[L_G_SKY], u_min, u_max)
+        return saturate(L[LAW.u_const], u_min, u_max)
+    sky = skyhook_u(obs[OBS.v_abs], obs[OBS.v_rel], L[LAW.g_sky], u_min, u_max)
     if code == LAW_SKYHOOK:
         return sky
-    base = sky if L[L_GUARD_BASE] > 0.0 else u_min
-    return guard_u(obs[O_X_REL], obs[O_V_REL], L[L_X_GUARD], base, u_max)
+    base = sky if L[LAW.guard_on_skyhook] > 0.0 else u_min
+    return guard_u(obs[OBS.x_rel], obs[OBS.v_rel], L[LAW.x_guard], base, u_max)
+
+
+def law_state_size(kind: str) -> int:
+    """Slots of the state a law of ``kind`` carries between decisions."""
+    if kind not in LAW_CODES:
+        raise ValueError(f"unknown control law {kind!r} (known: {', '.join(LAW_CODES)})")
+    return 0
 
 
 def law_vector(kind: str, *, u: float = 0.0, g_sky: float = 0.0, u_min: float = 0.0,
                u_max: float = 10.0, x_guard: float = 0.01, guard_on_skyhook: bool = False) -> np.ndarray:
     """Pack a law's settings. ``kind``: ``constant``, ``skyhook`` or ``guard``."""
-    codes = {"constant": LAW_CONSTANT, "skyhook": LAW_SKYHOOK, "guard": LAW_GUARD}
-    if kind not in codes:
-        raise ValueError(f"unknown control law {kind!r} (known: {', '.join(codes)})")
-    L = np.zeros(NL)
-    L[L_CODE] = codes[kind]
-    L[L_U], L[L_G_SKY], L[L_U_MIN], L[L_U_MAX] = u, g_sky, u_min, u_max
-    L[L_X_GUARD], L[L_GUARD_BASE] = x_guard, float(guard_on_skyhook)
+    if kind not in LAW_CODES:
+        raise ValueError(f"unknown control law {kind!r} (known: {', '.join(LAW_CODES)})")
+    L = np.zeros(LAW.size)
+    L[LAW.code] = LAW_CODES[kind]
+    L[LAW.u_const], L[LAW.g_sky], L[LAW.u_min], L[LAW.u_max] = u, g_sky, u_min, u_max
+    L[LAW.x_guard], L[LAW.guard_on_skyhook] = x_guard, float(guard_on_skyhook)
     return L

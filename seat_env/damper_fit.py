@@ -434,12 +434,12 @@ class PaperModel:
         from .plant import kernel as K
 
         t_mr, lam, r = math.exp(p[0]), math.exp(p[1]), float(p[2])
-        P = np.zeros(K.NP)
-        P[K.P_DELTA] = lam
-        P[K.P_BETA] = 0.5 * lam * (1.0 + r)
-        P[K.P_GAMMA] = 0.5 * lam * (1.0 - r)
-        P[K.P_INV_T_MR] = 1.0 / t_mr
-        P[K.P_K_MR] = self.K_MR
+        P = np.zeros(K.PARAM.size)
+        P[K.PARAM.delta] = lam
+        P[K.PARAM.beta] = 0.5 * lam * (1.0 + r)
+        P[K.PARAM.gamma] = 0.5 * lam * (1.0 - r)
+        P[K.PARAM.inv_t_mr] = 1.0 / t_mr
+        P[K.PARAM.k_mr] = self.K_MR
         return P
 
     def _states(self, s: _Signals, p):
@@ -476,7 +476,8 @@ class PaperModel:
 
         P = self._P(fit["p"])
         a1, a0, c, b2, b1, b0, f0 = fit["c"]
-        P[K.P_A1], P[K.P_A0], P[K.P_C], P[K.P_B2], P[K.P_B1], P[K.P_B0], P[K.P_F0] = a1, a0, c, b2, b1, b0, f0
+        P[K.PARAM.a1], P[K.PARAM.a0], P[K.PARAM.c], P[K.PARAM.b2] = a1, a0, c, b2
+        P[K.PARAM.b1], P[K.PARAM.b0], P[K.PARAM.f0] = b1, b0, f0
         return P
 
     def simulate(self, s: _Signals, fit) -> np.ndarray:
@@ -494,9 +495,10 @@ class PaperModel:
         from .plant import kernel as K
 
         P = self.plant_vector(fit)
-        return dict(c=P[K.P_C], f0=P[K.P_F0], delta=P[K.P_DELTA], beta=P[K.P_BETA], gamma=P[K.P_GAMMA],
-                    a1=P[K.P_A1], a0=P[K.P_A0], b2=P[K.P_B2], b1=P[K.P_B1], b0=P[K.P_B0],
-                    t_mr=1.0 / P[K.P_INV_T_MR], k_mr=P[K.P_K_MR])
+        return dict(c=P[K.PARAM.c], f0=P[K.PARAM.f0], delta=P[K.PARAM.delta], beta=P[K.PARAM.beta],
+                    gamma=P[K.PARAM.gamma],
+                    a1=P[K.PARAM.a1], a0=P[K.PARAM.a0], b2=P[K.PARAM.b2], b1=P[K.PARAM.b1], b0=P[K.PARAM.b0],
+                    t_mr=1.0 / P[K.PARAM.inv_t_mr], k_mr=P[K.PARAM.k_mr])
 
     units = dict(c="N/m", f0="N", delta="1/m", beta="1/m", gamma="1/m", a1="N s/(m A)", a0="N s/m",
                  b2="N/A^2", b1="N/A", b0="N", t_mr="s", k_mr="A/V (fixed; i is the lagged command)")

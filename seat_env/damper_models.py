@@ -94,9 +94,9 @@ def paper_states(x, v, u, P, h, z_out, i_out):
     damper entries are read). Eq. (3) comes from ``kernel.damper_force``."""
     n = x.shape[0]
     z = 0.0
-    kmr = P[K.P_K_MR]
+    kmr = P[K.PARAM.k_mr]
     i = kmr * u[0]
-    lam = abs(P[K.P_BETA]) + abs(P[K.P_GAMMA])    # bounds |d z'/d z| / |v|
+    lam = abs(P[K.PARAM.beta]) + abs(P[K.PARAM.gamma])    # bounds |d z'/d z| / |v|
     for k in range(n):
         z_out[k] = z
         i_out[k] = i
@@ -107,7 +107,7 @@ def paper_states(x, v, u, P, h, z_out, i_out):
         hs = h / ns
         dv = (v[k + 1] - v[k]) / ns
         target = kmr * u[k]
-        ei = math.exp(-hs * P[K.P_INV_T_MR])
+        ei = math.exp(-hs * P[K.PARAM.inv_t_mr])
         for j in range(ns):
             va = v[k] + dv * j
             vm = va + 0.5 * dv

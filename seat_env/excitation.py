@@ -144,7 +144,7 @@ def _row_products(X, M, out):
     """``out[b] = X[b] @ M`` summed over ``k`` in ascending order, each row on its
     own: the same bits for a row in any batch and on any machine (no BLAS, whose
     summation order varies with the shapes and whose threads spin on after a call,
-    taking a core from the vector env's kernel for ~0.1 s). Four rows at a time
+    taking a core from the vector env's kernel). Four rows at a time
     share each load of ``M``, four ``k`` at a time each load and store of the sums,
     over tiles of columns that stay in the L1 cache."""
     B, K = X.shape

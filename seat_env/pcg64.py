@@ -2,9 +2,9 @@
 the PCG64 (XSL-RR 128/64) generator, bit for bit, without the GIL.
 
 The excitation draws one random phase per in-band bin and row
-(:mod:`seat_env.excitation`); a vector env's reset burst draws 256 rows at once,
-and NumPy spent ~20 us per row constructing a ``PCG64`` under the GIL that the
-synthesis threads share. :func:`phasors` gives ``exp(2j pi default_rng(seed).random(L))``
+(:mod:`seat_env.excitation`); a vector env's reset burst draws hundreds of rows at
+once, and constructing NumPy's ``PCG64`` per row holds the GIL that the synthesis
+threads share. :func:`phasors` gives ``exp(2j pi default_rng(seed).random(L))``
 for every row in one call (``tests/test_excitation.py`` checks it against NumPy).
 """
 

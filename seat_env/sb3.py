@@ -2,12 +2,26 @@
 
 from __future__ import annotations
 
+from typing import Callable
+
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from .history import ObsHistory
+from .params import PlantParams
 from .vector import SeatSuspensionVectorEnv
+
+
+def _scaled(obs, obs_scale):
+    return obs if obs_scale is None else obs / obs_scale
+
+
+def _volts(actions, n: int, rescale: bool, lo: float, hi: float) -> np.ndarray:
+    a = np.asarray(actions, dtype=np.float64).reshape(n, -1)
+    if rescale:
+        a = lo + (np.clip(a, -1.0, 1.0) + 1.0) * 0.5 * (hi - lo)
+    return a
 
 
 class SB3VecEnv(VecEnv):
@@ -44,20 +58,19 @@ class SB3VecEnv(VecEnv):
         self._actions = np.zeros((venv.num_envs, 1))
         self._seed: int | None = None
 
-    def _obs(self, obs):
-        return obs if self.obs_scale is None else obs / self.obs_scale
+    def scale_obs(self, obs):
+        """Observations as the policy sees them (divided by ``obs_scale``), before stacking."""
+        return _scaled(obs, self.obs_scale)
 
     def volts(self, actions) -> np.ndarray:
-        a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
-        if self.rescale:
-            a = self._lo + (np.clip(a, -1.0, 1.0) + 1.0) * 0.5 * (self._hi - self._lo)
-        return a
+        """The policy's actions in volts (``(N, 1)`` float64)."""
+        return _volts(actions, self.num_envs, self.rescale, self._lo, self._hi)
 
     def reset(self):
         obs, _ = self.venv.reset(seed=self._seed)
         self._seed = None
         self.frames.clear()
-        return self.frames.push(self._obs(obs))
+        return self.frames.push(self.scale_obs(obs))
 
     def step_async(self, actions):
         self._actions = self.volts(actions)
@@ -68,10 +81,10 @@ class SB3VecEnv(VecEnv):
         infos = [{"reward_wd": float(info["reward_wd"][i]), "reward_stop": float(info["reward_stop"][i]),
                   "stop_contact": bool(info["stop_contact"][i])} for i in range(self.num_envs)]
         done_rows = np.flatnonzero(dones)
-        obs = self._obs(obs)
+        obs = self.scale_obs(obs)
         if done_rows.size:
             last = obs.copy()
-            last[done_rows] = self._obs(info["final_obs"][done_rows])
+            last[done_rows] = self.scale_obs(info["final_obs"][done_rows])
             stacked = self.frames.push(last)
             for i in done_rows:
                 infos[i]["terminal_observation"] = stacked[i]
@@ -90,7 +103,9 @@ class SB3VecEnv(VecEnv):
         self.venv.close()
 
     def get_attr(self, attr_name, indices=None):
-        return [getattr(self.venv.template, attr_name) for _ in self._indices(indices)]
+        """An attribute of the env settings (or of the vector env), the same for every env."""
+        source = self.venv.settings if hasattr(self.venv.settings, attr_name) else self.venv
+        return [getattr(source, attr_name) for _ in self._indices(indices)]
 
     def set_attr(self, attr_name, value, indices=None):
         raise AttributeError("SB3VecEnv: attributes of the batched env cannot be set per env")
@@ -113,3 +128,19 @@ def make_sb3_vec_env(num_envs: int, seed: int | None = None, rescale_actions: bo
     vec = SB3VecEnv(venv, rescale_actions=rescale_actions, obs_scale=obs_scale, frame_stack=frame_stack)
     vec.seed(seed)
     return vec
+
+
+def sb3_policy(model, params: PlantParams, rescale_actions: bool = True, obs_scale=None,
+               frame_stack: int = 1) -> Callable[[np.ndarray], np.ndarray]:
+    """The deterministic policy of an SB3 ``model`` as a function of the vector env's
+    observations to volts, seen through what :class:`SB3VecEnv` trained it on (the
+    same observation scaling, frame stack and action mapping onto
+    ``[params.u_min, params.u_max]``); for :func:`seat_env.evaluation.evaluate_batch`."""
+    scale = None if obs_scale is None else np.asarray(obs_scale, dtype=np.float32)
+    frames = ObsHistory(int(frame_stack))
+
+    def policy(obs: np.ndarray) -> np.ndarray:
+        act, _ = model.predict(frames.push(_scaled(obs, scale)), deterministic=True)
+        return _volts(act, obs.shape[0], rescale_actions, params.u_min, params.u_max)
+
+    return policy

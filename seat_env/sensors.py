@@ -13,15 +13,25 @@ index     unit       entry
 5 u_prev  V          the voltage applied over the last control step (after eq. 7)
 ========  =========  ==============================================================
 
-Sensors are ideal otherwise; noise, bias and dead time are wrappers
-(:mod:`seat_env.wrappers`), not physics.
+Sensors are ideal otherwise: noise, bias and dead time of real sensors are not
+modelled here (a control delay is a plant effect, :mod:`seat_env.plant.effects`).
 """
 
 from __future__ import annotations
 
-O_A_SEAT, O_A_BASE, O_X_REL, O_V_REL, O_V_ABS, O_U_PREV = range(6)
-NO = 6
-OBS_NAMES = ("a_seat", "a_base", "x_rel", "v_rel", "v_abs", "u_prev")
+from .layout import Layout
+
+#: The observation vector (the table above).
+OBS = Layout(
+    "observation",
+    ("a_seat", "seat accelerometer (fore-aft), m/s^2"),
+    ("a_base", "base accelerometer, m/s^2"),
+    ("x_rel", "suspension displacement q_1 - q_s, m"),
+    ("v_rel", "relative velocity, m/s"),
+    ("v_abs", "absolute seat velocity estimate (high-pass at f_hp), m/s"),
+    ("u_prev", "voltage applied over the last control step, V"),
+)
+OBS_NAMES = OBS.names
 
 #: Sensor ranges used as the observation space's bounds; readings saturate there.
 OBS_LIMITS = (50.0, 50.0, 0.25, 5.0, 5.0, 100.0)

@@ -27,12 +27,12 @@ FS = 2000.0
 
 
 def _P(p: dict) -> np.ndarray:
-    P = np.zeros(K.NP)
-    P[K.P_DELTA] = p["beta"] + p["gamma"]
-    P[K.P_BETA], P[K.P_GAMMA] = p["beta"], p["gamma"]
-    P[K.P_A1], P[K.P_A0], P[K.P_C] = p["a1"], p["a0"], p["c"]
-    P[K.P_B2], P[K.P_B1], P[K.P_B0], P[K.P_F0] = p["b2"], p["b1"], p["b0"], p["f0"]
-    P[K.P_INV_T_MR], P[K.P_K_MR] = 1.0 / p["t_mr"], 1.0
+    P = np.zeros(K.PARAM.size)
+    P[K.PARAM.delta] = p["beta"] + p["gamma"]
+    P[K.PARAM.beta], P[K.PARAM.gamma] = p["beta"], p["gamma"]
+    P[K.PARAM.a1], P[K.PARAM.a0], P[K.PARAM.c] = p["a1"], p["a0"], p["c"]
+    P[K.PARAM.b2], P[K.PARAM.b1], P[K.PARAM.b0], P[K.PARAM.f0] = p["b2"], p["b1"], p["b0"], p["f0"]
+    P[K.PARAM.inv_t_mr], P[K.PARAM.k_mr] = 1.0 / p["t_mr"], 1.0
     return P
 
 

@@ -215,3 +215,55 @@ def test_import_is_light():
             "int('ray' in sys.modules))")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.stdout.split() == ["0", "0", "0"], res.stdout + res.stderr
+
+
+def test_episode_statistics_match_the_recorded_trajectory():
+    """The kernel's books: s_tx exactly that of the recorded x_rel, TFE that of
+    metrics.tfe on the recording to within the sample at the skip boundary, stop
+    contacts the steps whose info said so."""
+    from seat_env import metrics
+
+    env = SeatSuspensionEnv(record=True, episode_s=8.0, rms_ms2=2.0, load_kg=55.0)
+    env.reset(seed=4)
+    with pytest.raises(RuntimeError, match="reset"):
+        SeatSuspensionEnv().episode_statistics()
+    contacts, steps, done = 0, 0, False
+    rng = np.random.default_rng(4)
+    while not done:
+        *_, done, info = env.step(rng.uniform(0.0, 1.0, 1))
+        contacts += info["stop_contact"]
+        steps += 1
+        if steps == 100:
+            early = env.episode_statistics()
+    st = env.episode_statistics()
+    tr = env.trajectory()
+    assert np.isnan(early.tfe) and early.steps == 100   # still inside the start-up skip
+    assert st.steps == steps == 800 and st.stop_contact_steps == contacts > 0
+    assert st.s_tx_mm == metrics.s_tx_mm(tr["x_rel"]) == info["s_tx_mm"]
+    assert st.tfe == pytest.approx(metrics.tfe(tr["a_seat"], tr["a_base"], env.sample_hz), rel=1e-3)
+    assert st.tfe == st.wd_rms_seat / metrics.weighted_rms(tr["a_base"], env.sample_hz)
+    env.reset(seed=5)
+    assert env.episode_statistics().steps == 0 and env.episode_statistics().s_tx_mm == 0.0
+
+
+def test_env_settings_are_one_validated_frozen_object():
+    import dataclasses
+
+    from seat_env.env_settings import EnvSettings
+
+    s = EnvSettings(episode_s=3.0, control_hz=50.0, effects={"control_delay": {"delay_s": 0.04}})
+    assert (s.samples_per_step, s.n_samples, s.params.delay_s, s.x_soft_m) == (20, 3001, 0.04, s.params.x_stop)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.episode_s = 4.0
+    with pytest.raises(InputError, match="control_hz"):
+        dataclasses.replace(s, control_hz=300.0)
+    a, b = SeatSuspensionEnv.from_settings(s), SeatSuspensionEnv(episode_s=3.0, control_hz=50.0,
+                                                                effects={"control_delay": {"delay_s": 0.04}})
+    assert a.settings == b.settings and a.control_hz == 50.0 and a.params == b.params
+    for env in (a, b):
+        env.reset(seed=9)
+    for _ in range(150):
+        oa, ra, _, ta, ia = a.step(np.array([3.0]))
+        ob, rb, _, tb, ib = b.step(np.array([3.0]))
+        assert np.array_equal(oa, ob) and (ra, ta, ia) == (rb, tb, ib)
+    assert ta and a.episode_statistics() == b.episode_statistics()

@@ -29,7 +29,7 @@ def sine_transmissibility(params, load, f, u=0.0, periods=12):
     a = 0.5 * np.sin(2 * np.pi * f * t)
     rec = replay_arrays(params, load, a, np.full(n, u), FS)
     keep = t > t[-1] / 2
-    return sine_response(rec[keep, K.R_A_SEAT], t[keep], f) / sine_response(a[keep], t[keep], f)
+    return sine_response(rec[keep, K.TRAJECTORY.a_seat], t[keep], f) / sine_response(a[keep], t[keep], f)
 
 
 @pytest.mark.parametrize("u", [0.0, 2.0])
@@ -87,7 +87,7 @@ def test_control_delay_shifts_the_current():
     t = np.arange(n) / fs
     t_on = 0.1 + tau
     exact = np.where(t > t_on, p.k_mr * 2.0 * (1 - np.exp(-(t - t_on) / p.t_mr)), 0.0)
-    np.testing.assert_allclose(rec[:, K.R_I], exact, atol=2e-3)
+    np.testing.assert_allclose(rec[:, K.TRAJECTORY.i], exact, atol=2e-3)
 
 
 def test_current_lag_eq5():
@@ -96,7 +96,7 @@ def test_current_lag_eq5():
     u = np.full(n, 3.0)
     rec = replay_arrays(p, 55.0, np.zeros(n), u, 1000.0)
     t = np.arange(n) / 1000.0
-    np.testing.assert_allclose(rec[:, K.R_I], p.k_mr * 3.0 * (1 - np.exp(-t / p.t_mr)), atol=1e-6)
+    np.testing.assert_allclose(rec[:, K.TRAJECTORY.i], p.k_mr * 3.0 * (1 - np.exp(-t / p.t_mr)), atol=1e-6)
 
 
 def test_bouc_wen_saturates_at_its_theoretical_level():
@@ -163,7 +163,7 @@ def test_batch_equals_single(paper):
     single = replay_arrays(paper, 70.0, a, u, FS)
     P = np.stack([K.pack(paper, 70.0)] * 3)
     S = K.new_state(P, 1 / FS)
-    rec = np.zeros((3, a.size, K.NR))
+    rec = np.zeros((3, a.size, K.TRAJECTORY.size))
     K.integrate_batch(S, P, np.stack([a] * 3), np.stack([u] * 3), 1 / FS, substeps(FS), rec)
     for r in rec:
         assert np.array_equal(r, single)
@@ -212,3 +212,29 @@ def test_a_replay_of_a_closed_loop_run_is_the_run_bit_for_bit(paper, effects):
         assert np.array_equal(getattr(again, col), getattr(run, col)), col
     for col in ("i", "f_damper", "v_abs"):
         assert np.array_equal(again.extra[col], run.extra[col]), col
+
+
+def test_a_law_carries_its_state_in_the_loop_states_tail(paper):
+    """The laws here have no state; a loop state with room for one (its tail, zeroed
+    at the start) leaves their runs unchanged bit for bit, and a law's parameter
+    vector is the declared LAW layout."""
+    from seat_env import simulate as sim
+    from seat_env.control import LAW, law_state_size
+    from seat_env.filters import highpass_pole
+
+    assert [Controller(k).law_state_size() for k in ("constant", "skyhook", "guard")] == [0, 0, 0]
+    with pytest.raises(ValueError, match="unknown control law"):
+        law_state_size("lqr")
+    law = Controller("guard", guard_on_skyhook=True, x_guard=0.004).law(paper)
+    assert law.shape == (LAW.size,) and law[LAW.guard_on_skyhook] == 1.0 and law[LAW.x_guard] == 0.004
+    a = white_noise(1.6, 5.0, FS, seed=3).a_base
+    P = K.pack(paper, 60.0)
+    recs = []
+    for tail in (0, 5):
+        E = np.full(sim.LOOP_STATE.size + tail, 7.0)  # reset_observer zeroes all of it
+        rec = np.zeros((a.size, sim.RECORD.size))
+        sim.rollout(K.new_state(P, 1 / FS), E, P, a, 1 / FS, 1, 10, law, sim.padded_wd_sos(FS),
+                    highpass_pole(0.05, 1 / FS), rec)
+        recs.append(rec)
+        assert np.all(E[sim.LOOP_STATE.law_state:] == 0.0)
+    assert np.array_equal(recs[0], recs[1]) and np.ptp(recs[0][:, sim.RECORD.u]) > 0.5

@@ -51,7 +51,7 @@ def test_threaded_step_is_the_serial_step_however_the_work_is_shared(lanes):
     """vector_step with 1, 3 or 8 lanes of work sharing (more lanes than threads:
     lanes run one after another and take what the others left) equals the serial
     kernel, with episodes ending (then pending: not stepped) and a NaN refused."""
-    from seat_env.simulate import FL_TRUNCATED, vector_step, vector_step_serial
+    from seat_env.simulate import VECTOR_FLAG, vector_step, vector_step_serial
 
     venv = SeatSuspensionVectorEnv(37, episode_s=2.1, randomize=RANDOMIZE)
     venv.reset(seed=3)
@@ -60,7 +60,7 @@ def test_threaded_step_is_the_serial_step_however_the_work_is_shared(lanes):
     twin = [a.copy() for a in state]
     taken = np.zeros(8 * lanes, dtype=np.int64)
     ended = 0
-    for k in range(venv._steps_per_episode + 3):
+    for k in range(venv.steps_per_episode + 3):
         u = rng.uniform(-1.0, 4.0, 37)
         if k == 60:
             u[5] = np.nan
@@ -74,7 +74,7 @@ def test_threaded_step_is_the_serial_step_however_the_work_is_shared(lanes):
             assert np.array_equal(res1, res2) and np.array_equal(fl1, fl2)
             ended += r1[1]
         assert all(np.array_equal(a, b) for a, b in zip(state, twin)), k
-    assert ended == 37 and state[2].all() and fl1[FL_TRUNCATED].sum() == 0
+    assert ended == 37 and state[2].all() and fl1[VECTOR_FLAG.truncated].sum() == 0
 
 
 def test_same_step_autoreset_gives_final_obs():
@@ -115,3 +115,45 @@ def test_sb3_trains_on_the_adapter(tmp_path):
     v = vec.volts(np.array([[-1.0], [1.0], [0.0], [5.0]]))
     p = vec.venv.params
     assert np.allclose(v[:, 0], [p.u_min, p.u_max, 0.5 * (p.u_min + p.u_max), p.u_max])
+
+
+def test_episode_statistics_and_the_batch_evaluator_equal_single_envs():
+    """The vector env's per-episode statistics are each single env's, bit for bit,
+    and evaluate_batch is those episodes under the policy (recorded and noise
+    excitations, per-episode seeds)."""
+    from seat_env.env_settings import EnvSettings
+    from seat_env.evaluation import EvalEpisode, evaluate_batch
+
+    settings = EnvSettings(episode_s=3.0, rms_ms2=2.0, effects={"control_delay": {"delay_s": 0.02}})
+    recorded = settings.noise([1.5], [77])[0]
+    episodes = [EvalEpisode(55.0, rms_ms2=2.2, excitation_seed=5), EvalEpisode(90.0, a_base=recorded),
+                EvalEpisode(70.0, rms_ms2=1.2, excitation_seed=6)]
+
+    def policy(obs):
+        return np.clip(0.3 + 5.0 * obs[:, 4] * np.sign(obs[:, 3]), 0.0, 1.0)[:, None]
+
+    got = evaluate_batch(policy, episodes, settings, seeds=[3, 4, 5])
+    for i, ep in enumerate(episodes):
+        env = SeatSuspensionEnv.from_settings(settings)
+        obs, _ = env.reset(seed=3 + i, options=ep.options())
+        done = False
+        while not done:
+            obs, _, _, done, _ = env.step(policy(obs[None, :])[0])
+        one = env.episode_statistics()
+        assert (got.tfe[i], got.s_tx_mm[i], got.stop_contact_steps[i], got.steps[i]) == \
+            (one.tfe, one.s_tx_mm, one.stop_contact_steps, one.steps), i
+    assert got.steps.tolist() == [300] * 3 and np.all(np.isfinite(got.tfe)) and got.stop_contact_steps.sum() > 0
+    with pytest.raises(InputError, match="rms_ms2 with excitation_seed"):
+        evaluate_batch(policy, [EvalEpisode(55.0)], settings, seeds=0)
+    with pytest.raises(InputError, match="not both"):
+        SeatSuspensionVectorEnv(2, settings=settings, episode_s=4.0)
+
+
+def test_the_kernel_stepper_steps_a_copy():
+    venv = SeatSuspensionVectorEnv(3, episode_s=2.1)
+    obs, _ = venv.reset(seed=0)
+    run, rk4_per_step = venv.kernel_stepper()
+    assert run(250) == 750 and rk4_per_step == venv.settings.samples_per_step * venv.settings.n_sub
+    assert venv.episode_statistics().steps.tolist() == [0, 0, 0]   # the env itself did not move
+    o, *_ = venv.step(np.ones((3, 1)))
+    assert not np.array_equal(o, obs)

@@ -66,17 +66,17 @@ def _criteria(plant: PlantParams, a_bases: np.ndarray, n_sub: int, rule: bool = 
     for m in LOADS:
         P = np.stack([K.pack(plant, m)] * B)
         if not rule:
-            P[:, K.P_MIN_RATE] = 0.0
+            P[:, K.PARAM.min_internal_hz] = 0.0
         u = np.stack([_square(a_bases.shape[1], plant)] * B)
-        rec = np.empty(a_bases.shape + (K.NR,))
+        rec = np.empty(a_bases.shape + (K.TRAJECTORY.size,))
         K.integrate_batch(K.new_state(P, Ts), P, a_bases, u, Ts, n_sub, rec)
-        recs = np.zeros(a_bases.shape + (sim.NREC,))
+        recs = np.zeros(a_bases.shape + (sim.RECORD.size,))
         L = np.stack([Controller("skyhook").law(plant)] * B)
-        sim.rollout_batch(K.new_state(P, Ts), np.zeros((B, sim.NE)), P, a_bases, Ts, n_sub, 1, L,
+        sim.rollout_batch(K.new_state(P, Ts), np.zeros((B, sim.LOOP_STATE.size)), P, a_bases, Ts, n_sub, 1, L,
                           sim.padded_wd_sos(FS), highpass_pole(F_HP_DEFAULT, Ts), recs)
         for r in (rec, recs):
             for a, x in zip(a_bases, r):
-                c = metrics.criteria(a, x[:, K.R_A_SEAT], x[:, K.R_X], FS)
+                c = metrics.criteria(a, x[:, K.TRAJECTORY.a_seat], x[:, K.TRAJECTORY.x_rel], FS)
                 out.append((c.tfe, c.s_tx_mm))
     return out
 

@@ -73,7 +73,7 @@ def kernel_rate(window_s: float) -> float:
 
     def run() -> int:
         S[:] = 0.0
-        S[K.S_V] = 0.05
+        S[K.STATE.v] = 0.05
         K.rk4_steps(S, P, 0.3, 2.0, 5e-4, n)
         return n
 
@@ -128,87 +128,95 @@ def first_step_time() -> dict:
 GOAL_N, GOAL_FRACTION = 256, 0.70
 
 
+def _native_stepper(n: int) -> tuple[Callable[[], int], Callable[[], int], int]:
+    """The native vector env of ``n`` sub-envs, warmed up: a window of its steps,
+    a window of its step kernel alone (no Python) and its RK4 steps per env step."""
+    from ..vector import SeatSuspensionVectorEnv
+
+    venv = SeatSuspensionVectorEnv(n)
+    venv.reset(seed=0)
+    actions = np.full((n, 1), 2.0, dtype=np.float32)
+    chunk = max(1, 2000 // n)
+
+    def run() -> int:
+        for _ in range(chunk):
+            venv.step(actions)
+        return chunk * n
+
+    run()
+    kernel_steps, rk4_per_step = venv.kernel_stepper()
+
+    def env_kernel() -> int:
+        return kernel_steps(chunk)
+
+    env_kernel()
+    return run, env_kernel, rk4_per_step
+
+
+def _bare_batched(n: int) -> Callable[[], int]:
+    """A window of the bare batched RK4 kernel on ``n`` plants, warmed up."""
+    from ..params import load_params
+    from ..plant import kernel as K
+
+    P = np.tile(K.pack(load_params("paper"), 55.0), (n, 1))
+    S = K.new_state(P, 1e-3)
+    m = max(1, 2_000_000 // n)
+
+    def bare() -> int:
+        S[:] = 0.0
+        S[:, K.STATE.v] = 0.05
+        K.rk4_steps_batch(S, P, 0.3, 2.0, 5e-4, m)
+        return m * n
+
+    bare()
+    return bare
+
+
+def _native_rates(n: int, window_s: float, rounds: int) -> dict:
+    run, env_kernel, rk4_per_step = _native_stepper(n)
+    bare = _bare_batched(n)
+    env_r, bare_r, kern_r = [], [], []
+    for _ in range(rounds):
+        env_r.append(_rate(run, window_s))
+        bare_r.append(_rate(bare, window_s))
+        kern_r.append(_rate(env_kernel, window_s))
+    # each round's ratio pairs windows next to each other in time: the host's drift cancels
+    fractions = [e * rk4_per_step / b for e, b in zip(env_r, bare_r)]
+    e, b, kk = statistics.median(env_r), statistics.median(bare_r), statistics.median(kern_r)
+    return {"env_steps_per_s": e, "rk4_per_env_step": rk4_per_step,
+            "plant_steps_per_s": e * rk4_per_step, "bare_batched_plant_steps_per_s": b,
+            "fraction_of_bare": statistics.median(fractions), "fraction_of_bare_min": min(fractions),
+            "fraction_of_bare_max": max(fractions), "rounds": len(fractions),
+            "env_kernel_steps_per_s": kk,
+            "fraction_of_env_kernel": statistics.median(a / c for a, c in zip(env_r, kern_r))}
+
+
+def _sync_rate(n: int, window_s: float) -> dict:
+    import gymnasium as gym
+
+    import seat_env  # noqa: F401
+
+    sync = gym.make_vec("SeatSuspension-v0", num_envs=n, vectorization_mode="sync")
+    sync.reset(seed=0)
+    actions = np.full((n, 1), 2.0, dtype=np.float32)
+
+    def run_sync() -> int:
+        for _ in range(20):
+            sync.step(actions)
+        return 20 * n
+
+    run_sync()
+    return {"env_steps_per_s": _rate(run_sync, window_s)}
+
+
 def vector_rates(window_s: float, sizes=(1, 16, 256, 1024), sync_sizes=(16, 64), goal_rounds: int = 7) -> dict:
     """Env-steps/s of the native vector env at several N, against the bare batched
     kernel (RK4 plant steps/s on the same threads) and Gymnasium's SyncVectorEnv.
     The fraction of the bare kernel is the median of per-round ratios (``goal_rounds``
     rounds at ``GOAL_N``, three elsewhere); each window holds whole episodes' resets
-    in proportion (an episode at N = 256 takes ~0.5 s)."""
-    import gymnasium as gym
-
-    import seat_env  # noqa: F401
-    from ..params import load_params
-    from ..plant import kernel as K
-    from ..simulate import W_K
-    from ..vector import SeatSuspensionVectorEnv
-
-    out: dict = {"native": {}, "sync": {}}
-    P1 = K.pack(load_params("paper"), 55.0)
-    for n in sizes:
-        venv = SeatSuspensionVectorEnv(n)
-        venv.reset(seed=0)
-        rk4_per_step = venv.template.samples_per_step * venv.template.n_sub
-        actions = np.full((n, 1), 2.0, dtype=np.float32)
-        chunk = max(1, 2000 // n)
-
-        def run(venv=venv, actions=actions, chunk=chunk, n=n) -> int:
-            for _ in range(chunk):
-                venv.step(actions)
-            return chunk * n
-
-        run()
-        P = np.tile(P1, (n, 1))
-        S = K.new_state(P, 1e-3)
-        m = max(1, 2_000_000 // n)
-
-        def bare(S=S, P=P, m=m, n=n) -> int:
-            S[:] = 0.0
-            S[:, K.S_V] = 0.05
-            K.rk4_steps_batch(S, P, 0.3, 2.0, 5e-4, m)
-            return m * n
-
-        bare()
-        kernel = venv._step_kernel
-        Wk, Ak, Ok, Uk = venv._W.copy(), venv._a_base, venv._out.copy(), venv._u.copy()
-        no_reset, far = np.zeros(n, dtype=bool), np.full(n, 1 << 40, dtype=np.int64)
-        res, flags = venv._new_results()
-        steps = venv._steps_per_episode
-
-        def env_kernel(m=max(1, 2000 // n), n=n) -> int:
-            for _ in range(m):
-                if Wk[0, W_K] >= (steps - 1) * venv.template.samples_per_step:
-                    Wk[:, W_K] = 0.0
-                kernel(Wk, Ak, Ok, Uk, no_reset, far, False, res, flags, venv._taken)
-            return m * n
-
-        env_kernel()
-        env_r, bare_r, kern_r = [], [], []
-        for _ in range(goal_rounds if n == GOAL_N else 3):
-            env_r.append(_rate(run, window_s))
-            bare_r.append(_rate(bare, window_s))
-            kern_r.append(_rate(env_kernel, window_s))
-        # each round's ratio pairs windows next to each other in time: the host's drift cancels
-        fractions = [e * rk4_per_step / b for e, b in zip(env_r, bare_r)]
-        e, b, kk = statistics.median(env_r), statistics.median(bare_r), statistics.median(kern_r)
-        out["native"][n] = {"env_steps_per_s": e, "rk4_per_env_step": rk4_per_step,
-                            "plant_steps_per_s": e * rk4_per_step, "bare_batched_plant_steps_per_s": b,
-                            "fraction_of_bare": statistics.median(fractions), "fraction_of_bare_min": min(fractions),
-                            "fraction_of_bare_max": max(fractions), "rounds": len(fractions),
-                            "env_kernel_steps_per_s": kk,
-                            "fraction_of_env_kernel": statistics.median(a / c for a, c in zip(env_r, kern_r))}
-    for n in sync_sizes:
-        sync = gym.make_vec("SeatSuspension-v0", num_envs=n, vectorization_mode="sync")
-        sync.reset(seed=0)
-        actions = np.full((n, 1), 2.0, dtype=np.float32)
-
-        def run_sync(sync=sync, actions=actions, n=n) -> int:
-            for _ in range(20):
-                sync.step(actions)
-            return 20 * n
-
-        run_sync()
-        out["sync"][n] = {"env_steps_per_s": _rate(run_sync, window_s)}
-    return out
+    in proportion."""
+    return {"native": {n: _native_rates(n, window_s, goal_rounds if n == GOAL_N else 3) for n in sizes},
+            "sync": {n: _sync_rate(n, window_s) for n in sync_sizes}}
 
 
 def run_speed(quick: bool = False) -> dict:

@@ -151,14 +151,14 @@ def residual_vector(params: PlantParams, rds: Sequence[gap.RunData], criteria_we
     parts = []
     scale = 1.0 / math.sqrt(len(rds))
     for rd, rec in zip(rds, recs):
-        a_seat = rec[:, K.R_A_SEAT]
+        a_seat = rec[:, K.TRAJECTORY.a_seat]
         if not np.all(np.isfinite(a_seat)):
             db = np.full(rd.f.size, BAD_DB)
             ce = np.full(2, BAD_DB)
         else:
             db = rd.db_error(a_seat)
             db = np.where(np.isfinite(db), db, BAD_DB)
-            ce = criteria.model(rd.crit, a_seat, rec[:, K.R_X], with_floor=False).err_db
+            ce = criteria.model(rd.crit, a_seat, rec[:, K.TRAJECTORY.x_rel], with_floor=False).err_db
             ce = np.where(np.isfinite(ce), ce, BAD_DB)
         parts.append(gap.residuals(rd, db) * scale)
         if criteria_weight > 0.0:

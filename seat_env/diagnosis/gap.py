@@ -224,17 +224,17 @@ def replay_many(params: PlantParams | Sequence[PlantParams], rds: Sequence[RunDa
     """The model's seat acceleration for every run (open loop, from rest),
     plants batched per sample rate through :func:`kernel.integrate_batch`."""
     plist = list(params) if isinstance(params, (list, tuple)) else [params] * len(rds)
-    return [r[:, K.R_A_SEAT] for r in replay_records(plist, rds)]
+    return [r[:, K.TRAJECTORY.a_seat] for r in replay_records(plist, rds)]
 
 
 def replay_records(plist: Sequence[PlantParams], rds: Sequence[RunData]) -> list[np.ndarray]:
-    """Model trajectories (N x kernel.NR) of the runs ``rds`` for plants ``plist``."""
+    """Model trajectories (N x kernel.TRAJECTORY.size) of the runs ``rds`` for plants ``plist``."""
     if SERIAL or len(rds) == 1:
         out = []
         for params, rd in zip(plist, rds):
             P = K.pack(params, rd.load_kg)
             S = K.new_state(P, 1.0 / rd.fs)
-            rec = np.empty((rd.n, K.NR))
+            rec = np.empty((rd.n, K.TRAJECTORY.size))
             K.integrate(S, P, rd.a_base, rd.u, 1.0 / rd.fs, substeps(rd.fs), rec)
             out.append(rec)
         return out
@@ -254,7 +254,7 @@ def replay_records(plist: Sequence[PlantParams], rds: Sequence[RunData]) -> list
                 U[r, rds[i].n:] = rds[i].u[-1]
         Ts = 1.0 / rds[idx[0]].fs
         S = K.new_state(P, Ts)
-        rec = np.empty((len(idx), n, K.NR))
+        rec = np.empty((len(idx), n, K.TRAJECTORY.size))
         K.integrate_batch(S, P, A, U, Ts, substeps(rds[idx[0]].fs), rec)
         for r, i in enumerate(idx):
             out[i] = rec[r, :rds[i].n]
@@ -337,7 +337,7 @@ def compare(rds: Sequence[RunData], recs: Sequence[np.ndarray], with_criteria: b
     """Gap, floor and criteria of the model trajectories ``recs`` (kernel.R_* columns)."""
     ba, bs, bf, rg, rf, cr, tm, ce, cf = [], [], [], [], [], [], [], [], []
     for rd, rec in zip(rds, recs):
-        a = rec[:, K.R_A_SEAT]
+        a = rec[:, K.TRAJECTORY.a_seat]
         Y = rd.seat_fft(a)
         T = rd.transmissibility(Y)
         db = DB * (np.log(np.maximum(T, _EPS)) - np.log(np.maximum(rd.Tm, _EPS)))
@@ -349,7 +349,7 @@ def compare(rds: Sequence[RunData], recs: Sequence[np.ndarray], with_criteria: b
         rg.append(rms_bands(b_abs))
         rf.append(rms_bands(fl))
         tm.append(T)
-        mc = criteria.model(rd.crit, a, rec[:, K.R_X], with_floor=with_criteria)
+        mc = criteria.model(rd.crit, a, rec[:, K.TRAJECTORY.x_rel], with_floor=with_criteria)
         cr.append({"tfe": float(mc.values[0]), "s_tx_mm": float(mc.values[1])})
         ce.append(mc.err_db)
         cf.append(mc.floor_db)

@@ -72,8 +72,8 @@ def _figures(result: dict, plots: dict, d: Path) -> list[tuple[str, str]]:
         for ax, i in zip(axes[:, 0], range(n)):
             rd = held[i]
             for sig, style, lab in ((rd.a_seat, "k-", "measured"),
-                                    (plots["held_recs"]["nominal"][i][:, K.R_A_SEAT], "C0--", "nominal"),
-                                    (plots["held_recs"]["augmented"][i][:, K.R_A_SEAT], "C3-", f"+ {best}")):
+                                    (plots["held_recs"]["nominal"][i][:, K.TRAJECTORY.a_seat], "C0--", "nominal"),
+                                    (plots["held_recs"]["augmented"][i][:, K.TRAJECTORY.a_seat], "C3-", f"+ {best}")):
                 f, p = metrics.psd(sig, rd.fs, seg_s=gap.SEG_S)
                 sel = (f >= 0.4) & (f <= 20)
                 ax.loglog(f[sel], p[sel], style, lw=1, label=lab)

@@ -233,11 +233,11 @@ def row_criteria(params: PlantParams, rows: Sequence[Row], seeds: Sequence[int] 
         for (r, _), a, c in zip(jobs, a_bases, ctrls):
             P = K.pack(params, r.load_kg)
             S = K.new_state(P, setup.Ts)
-            E = np.zeros(sim.NE)
-            rec = np.zeros((a.size, sim.NREC))
+            E = np.zeros(sim.LOOP_STATE.size)
+            rec = np.zeros((a.size, sim.RECORD.size))
             sim.rollout(S, E, P, np.ascontiguousarray(a), setup.Ts, n_sub, setup.samples_per_control,
                         c.law(params), sos, pole, rec)
-            crit.append(metrics.criteria(a, rec[:, K.R_A_SEAT], rec[:, K.R_X], setup.fs))
+            crit.append(metrics.criteria(a, rec[:, K.TRAJECTORY.a_seat], rec[:, K.TRAJECTORY.x_rel], setup.fs))
     else:
         crit = sim.rollout_criteria(params, [r.load_kg for r, _ in jobs], a_bases, ctrls, setup)
     vals = np.array([[c.tfe, c.s_tx_mm] for c in crit]).reshape(len(rows), len(seeds), 2)

@@ -13,15 +13,11 @@ commanded voltage ``u`` is held over each sample (zero-order hold), delayed
 the end of a sub-step is the next sub-step's first stage (only eq. 5 sees the
 new ``u``), so recording ``a_seat`` at every sample costs no extra evaluation.
 
-State vector ``S`` of one plant::
-
-    [x, v, z, i, x_d, x_b1, v_b1, x_b2, v_b2, v_s, k, u_f, ring...]
-
-``x_d``: damper piston behind a free play or compliant mount; ``x_b*``, ``v_b*``:
-the occupant's body masses relative to the base; ``v_s``: base velocity;
-``k``: samples integrated so far; ``u_f``: the driver's lagged command
-(control_delay with ``driver_tau_s``); ``ring``: delay line of commanded
-voltages, one entry per sample. Batched kernels take ``S`` and ``P`` with one row per plant.
+The vectors' slots are declared once (:mod:`seat_env.layout`): a plant's
+parameters :data:`PARAM` (packed by :func:`pack`), its state :data:`STATE`
+(integrated states, base velocity, the driver's lag, the command delay line)
+and the columns of a recorded trajectory :data:`TRAJECTORY`. Batched kernels
+take ``S`` and ``P`` with one row per plant.
 """
 
 from __future__ import annotations
@@ -33,11 +29,13 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-# The batched kernels launch threads at every env step (~1 ms of work). OpenMP's
-# workers spin briefly before they sleep, so a launch does not wait for a sleeping
-# core to wake; numba's workqueue always sleeps, and on a virtual machine the
-# wake-up costs about as much as the work. A short spin keeps a loaded machine
-# from losing cores to idle spinners. Users' own settings win.
+from ..layout import Layout
+
+# The batched kernels launch threads at every env step. OpenMP's workers spin
+# briefly before they sleep, so a launch does not wait for a sleeping core to
+# wake; numba's workqueue always sleeps, and on a virtual machine the wake-up
+# costs about as much as a step's work (docs/performance-notes.md). A short spin
+# keeps a loaded machine from losing cores to idle spinners. Users' own settings win.
 os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 if "NUMBA_THREADING_LAYER" not in os.environ and numba.config.THREADING_LAYER == "default":
     numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
@@ -49,24 +47,81 @@ _FM = False
 _HOT = dict(cache=True, fastmath=_FM)
 _INLINE = dict(cache=True, fastmath=_FM, inline="always")
 
-# ---- parameter vector layout (see pack) ----
-(P_INV_M_SEAT, P_K_SPRING, P_X_STOP, P_K_STOP, P_C_STOP,
- P_F_C, P_INV_V_F, P_C_F, P_U_MIN, P_U_MAX,
- P_C, P_F0, P_DELTA, P_BETA, P_GAMMA,
- P_A1, P_A0, P_B2, P_B1, P_B0, P_INV_T_MR, P_K_MR,
- P_INV_MB1, P_KB1, P_CB1, P_INV_MB2, P_KB2, P_CB2,
- P_DELAY, P_F_ST, P_INV_V_ST, P_GAP, P_K_MOUNT, P_C_MOUNT, P_SERIES,
- P_G_SKY, P_M_SEAT, P_FP_HOLD, P_DRIVER_TAU, P_MIN_RATE) = range(40)
-NP = 40
+#: The parameter vector of one plant (:func:`pack`; SI units, eq. numbers of the paper).
+PARAM = Layout(
+    "plant parameters",
+    ("inv_m_seat", "1 / m_seat, 1/kg (eq. 1)"),
+    ("k_spring", "suspension spring stiffness, N/m"),
+    ("x_stop", "half stroke to the limit stops, m"),
+    ("k_stop", "stiffness of the limit stops, N/m"),
+    ("c_stop", "damping of the limit stops, N s/m"),
+    ("f_coulomb", "Coulomb friction force, N"),
+    ("inv_v_friction", "1 / the friction's tanh velocity scale, s/m"),
+    ("c_friction", "viscous friction, N s/m"),
+    ("u_min", "lowest driver voltage, V (eq. 7)"),
+    ("u_max", "highest driver voltage, V (eq. 7)"),
+    ("c", "damper stiffness term c, N/m (eq. 2)"),
+    ("f0", "damper force offset f0, N (eq. 2)"),
+    ("delta", "Bouc-Wen delta, 1/m (eq. 3)"),
+    ("beta", "Bouc-Wen beta, 1/m (eq. 3)"),
+    ("gamma", "Bouc-Wen gamma, 1/m (eq. 3)"),
+    ("a1", "damping d = a1 i + a0: a1, N s/(m A) (eq. 4)"),
+    ("a0", "damping d = a1 i + a0: a0, N s/m (eq. 4)"),
+    ("b2", "alpha = b2 i^2 + b1 i + b0: b2, N/A^2 (eq. 4)"),
+    ("b1", "alpha: b1, N/A (eq. 4)"),
+    ("b0", "alpha: b0, N (eq. 4)"),
+    ("inv_t_mr", "1 / the coil's time constant, 1/s (eq. 5)"),
+    ("k_mr", "coil current per volt, A/V (eq. 5)"),
+    ("inv_m_body1", "1 / the first body mass, 1/kg (0: no body mass)"),
+    ("k_body1", "first body mass's stiffness, N/m"),
+    ("c_body1", "first body mass's damping, N s/m"),
+    ("inv_m_body2", "1 / the second body mass, 1/kg (0: none)"),
+    ("k_body2", "second body mass's stiffness, N/m"),
+    ("c_body2", "second body mass's damping, N s/m"),
+    ("delay_s", "command dead time, s"),
+    ("f_stiction", "Stribeck breakaway force above Coulomb, N"),
+    ("inv_v_stribeck", "1 / the Stribeck velocity, s/m"),
+    ("half_free_play", "half the damper's free play, m"),
+    ("k_mount", "damper mount stiffness, N/m"),
+    ("c_mount", "damper mount damping, N s/m"),
+    ("series_mount", "1: the damper sits behind a free play or compliant mount"),
+    ("g_sky", "the plant's sky-hook gain, V s/m (eq. 6)"),
+    ("m_seat", "seat mass with the load's rigid share, kg"),
+    ("free_play_hold", "1: the piston is held inside its free play (backlash)"),
+    ("driver_tau_s", "the driver's first-order lag, s"),
+    ("min_internal_hz", "the lowest internal RK4 rate the plant needs, Hz"),
+)
 
-# ---- state vector layout ----
-S_X, S_V, S_Z, S_I, S_XD, S_XB1, S_VB1, S_XB2, S_VB2, S_VS, S_K, S_UF = range(12)
-NY = 9  # integrated states, x ... v_b2
-S_RING = 12
+#: The state vector of one plant (:func:`new_state`).
+STATE = Layout(
+    "plant state",
+    ("x", "relative displacement q_1 - q_s, m"),
+    ("v", "relative velocity, m/s"),
+    ("z", "Bouc-Wen hysteresis variable (eq. 3)"),
+    ("i", "coil current, A (eq. 5)"),
+    ("x_piston", "damper piston behind a free play or compliant mount, m"),
+    ("x_body1", "first body mass relative to the base, m"),
+    ("v_body1", "its velocity, m/s"),
+    ("x_body2", "second body mass relative to the base, m"),
+    ("v_body2", "its velocity, m/s"),
+    ("v_base", "base velocity, m/s"),
+    ("samples_integrated", "input samples integrated so far"),
+    ("u_lagged", "the driver's lagged command, V"),
+    tail=("delay_line", "commanded voltages, one entry per sample (control_delay)"),
+)
+#: States the RK4 integrates (``x`` ... ``v_body2``).
+N_INTEGRATED = STATE.v_body2 + 1
 
-# ---- columns of a recorded trajectory ----
-R_A_SEAT, R_X, R_V, R_I, R_F_MR, R_V_ABS = range(6)
-NR = 6
+#: The columns of a recorded trajectory (named as a measured run's columns).
+TRAJECTORY = Layout(
+    "trajectory columns",
+    ("a_seat", "seat acceleration q_1'', m/s^2"),
+    ("x_rel", "relative displacement, m"),
+    ("v_rel", "relative velocity, m/s"),
+    ("i", "coil current, A"),
+    ("f_damper", "damper force F_mr, N"),
+    ("v_abs", "absolute seat velocity (true), m/s"),
+)
 
 #: Contact stiffness of a free play whose mount is otherwise rigid, N/m.
 K_CONTACT = 1.0e6
@@ -77,36 +132,36 @@ def pack(params, load_kg: float) -> np.ndarray:
     p = params
     if not (math.isfinite(load_kg) and load_kg >= 0.0):
         raise ValueError(f"load must be a non-negative number of kg, got {load_kg!r}")
-    P = np.zeros(NP)
+    P = np.zeros(PARAM.size)
     r1, r2 = p.body_mass_ratio, p.body2_mass_ratio
     m_seat = p.m_frame + load_kg * (1.0 - r1 - r2)
-    P[P_M_SEAT] = m_seat
-    P[P_INV_M_SEAT] = 1.0 / m_seat
-    P[P_K_SPRING], P[P_X_STOP], P[P_K_STOP], P[P_C_STOP] = p.k_spring, p.x_stop, p.k_stop, p.c_stop
-    P[P_F_C], P[P_INV_V_F], P[P_C_F] = p.f_coulomb, 1.0 / p.v_friction, p.c_friction
-    P[P_U_MIN], P[P_U_MAX] = p.u_min, p.u_max
-    P[P_C], P[P_F0], P[P_DELTA], P[P_BETA], P[P_GAMMA] = p.c, p.f0, p.delta, p.beta, p.gamma
-    P[P_A1], P[P_A0], P[P_B2], P[P_B1], P[P_B0] = p.a1, p.a0, p.b2, p.b1, p.b0
-    P[P_INV_T_MR], P[P_K_MR] = 1.0 / p.t_mr, p.k_mr
+    P[PARAM.m_seat] = m_seat
+    P[PARAM.inv_m_seat] = 1.0 / m_seat
+    P[PARAM.k_spring], P[PARAM.x_stop], P[PARAM.k_stop], P[PARAM.c_stop] = p.k_spring, p.x_stop, p.k_stop, p.c_stop
+    P[PARAM.f_coulomb], P[PARAM.inv_v_friction], P[PARAM.c_friction] = p.f_coulomb, 1.0 / p.v_friction, p.c_friction
+    P[PARAM.u_min], P[PARAM.u_max] = p.u_min, p.u_max
+    P[PARAM.c], P[PARAM.f0], P[PARAM.delta], P[PARAM.beta], P[PARAM.gamma] = p.c, p.f0, p.delta, p.beta, p.gamma
+    P[PARAM.a1], P[PARAM.a0], P[PARAM.b2], P[PARAM.b1], P[PARAM.b0] = p.a1, p.a0, p.b2, p.b1, p.b0
+    P[PARAM.inv_t_mr], P[PARAM.k_mr] = 1.0 / p.t_mr, p.k_mr
     for (im, ik, ic), ratio, f_hz, zeta in (
-        ((P_INV_MB1, P_KB1, P_CB1), r1, p.body_f_hz, p.body_zeta),
-        ((P_INV_MB2, P_KB2, P_CB2), r2, p.body2_f_hz, p.body2_zeta),
+        ((PARAM.inv_m_body1, PARAM.k_body1, PARAM.c_body1), r1, p.body_f_hz, p.body_zeta),
+        ((PARAM.inv_m_body2, PARAM.k_body2, PARAM.c_body2), r2, p.body2_f_hz, p.body2_zeta),
     ):
         m_b = load_kg * ratio
         if m_b > 0.0:
             w = 2.0 * math.pi * f_hz
             P[im], P[ik], P[ic] = 1.0 / m_b, m_b * w * w, 2.0 * zeta * m_b * w
-    P[P_DELAY] = p.delay_s
-    P[P_F_ST], P[P_INV_V_ST] = p.f_stiction, 1.0 / p.v_stribeck
-    P[P_GAP] = 0.5 * p.free_play_m
-    P[P_FP_HOLD] = p.free_play_hold
-    P[P_DRIVER_TAU] = p.driver_tau_s
+    P[PARAM.delay_s] = p.delay_s
+    P[PARAM.f_stiction], P[PARAM.inv_v_stribeck] = p.f_stiction, 1.0 / p.v_stribeck
+    P[PARAM.half_free_play] = 0.5 * p.free_play_m
+    P[PARAM.free_play_hold] = p.free_play_hold
+    P[PARAM.driver_tau_s] = p.driver_tau_s
     series = p.free_play_m > 0.0 or math.isfinite(p.k_mount)
-    P[P_SERIES] = 1.0 if series else 0.0
-    P[P_K_MOUNT] = p.k_mount if math.isfinite(p.k_mount) else K_CONTACT
-    P[P_C_MOUNT] = p.c_mount if math.isfinite(p.k_mount) else 0.0
-    P[P_G_SKY] = p.g_sky
-    P[P_MIN_RATE] = min_internal_hz(p)
+    P[PARAM.series_mount] = 1.0 if series else 0.0
+    P[PARAM.k_mount] = p.k_mount if math.isfinite(p.k_mount) else K_CONTACT
+    P[PARAM.c_mount] = p.c_mount if math.isfinite(p.k_mount) else 0.0
+    P[PARAM.g_sky] = p.g_sky
+    P[PARAM.min_internal_hz] = min_internal_hz(p)
     return P
 
 
@@ -133,8 +188,8 @@ def min_internal_hz(params) -> float:
 @njit(**_INLINE)
 def plant_substeps(P, Ts, n_sub):
     """RK4 sub-steps per sample of period ``Ts`` for the plant ``P``: at least
-    ``n_sub`` and at least its own minimum rate (``P_MIN_RATE``)."""
-    return max(n_sub, int(math.ceil(P[P_MIN_RATE] * Ts - 1e-9)))
+    ``n_sub`` and at least its own minimum rate (``PARAM.min_internal_hz``)."""
+    return max(n_sub, int(math.ceil(P[PARAM.min_internal_hz] * Ts - 1e-9)))
 
 
 def substeps_for(P: np.ndarray, Ts: float, n_sub: int) -> int:
@@ -154,7 +209,7 @@ def p_tuple(P):
             P[30], P[31], P[32], P[33], P[34], P[35], P[36], P[37], P[38], P[39])
 
 
-assert NP == 40, "p_tuple lists every entry of the parameter vector"
+assert PARAM.size == 40, "p_tuple lists every entry of the parameter vector"
 
 
 def ring_length(delay_s: float, Ts: float) -> int:
@@ -164,8 +219,8 @@ def ring_length(delay_s: float, Ts: float) -> int:
 
 def new_state(P: np.ndarray, Ts: float) -> np.ndarray:
     """Plants at rest (all zeros), one row per row of ``P``, with delay lines long enough."""
-    d = float(np.max(P[..., P_DELAY]))
-    return np.zeros(P.shape[:-1] + (S_RING + ring_length(d, Ts),))
+    d = float(np.max(P[..., PARAM.delay_s]))
+    return np.zeros(P.shape[:-1] + (STATE.delay_line + ring_length(d, Ts),))
 
 
 # tanh on |x| < 9.5 as a [9/8] rational (|error| < 3.1e-8, i.e. < 2e-6 N of
@@ -194,66 +249,66 @@ def tanh_fast(x):
 @njit(**_INLINE)
 def damper_force(x, v, z, i, P):
     """Eqs. (2)-(4) at piston displacement ``x``, velocity ``v``: ``(F_mr, z')``."""
-    d = P[P_A1] * i + P[P_A0]
-    alpha = (P[P_B2] * i + P[P_B1]) * i + P[P_B0]
-    f_mr = d * v + P[P_C] * x + alpha * z + P[P_F0]
-    dz = P[P_DELTA] * v - P[P_BETA] * v * abs(z) - P[P_GAMMA] * z * abs(v)
+    d = P[PARAM.a1] * i + P[PARAM.a0]
+    alpha = (P[PARAM.b2] * i + P[PARAM.b1]) * i + P[PARAM.b0]
+    f_mr = d * v + P[PARAM.c] * x + alpha * z + P[PARAM.f0]
+    dz = P[PARAM.delta] * v - P[PARAM.beta] * v * abs(z) - P[PARAM.gamma] * z * abs(v)
     return f_mr, dz
 
 
 @njit(**_INLINE)
 def deriv(y, ab, u, P):
-    """Right-hand side at state ``y = (x, v, z, i, x_d, x_b1, v_b1, x_b2, v_b2)``,
+    """Right-hand side at state ``y`` (the integrated slots of :data:`STATE`, ``x`` ... ``v_body2``),
     base acceleration ``ab`` and applied voltage ``u``.
 
     Returns ``(dy, a_seat, F_mr)`` with ``dy`` a 9-tuple."""
     x, v, z, i, xd, xb1, vb1, xb2, vb2 = y
-    di = (P[P_K_MR] * u - i) * P[P_INV_T_MR]                      # eq. (5)
-    if P[P_SERIES] > 0.0:
+    di = (P[PARAM.k_mr] * u - i) * P[PARAM.inv_t_mr]              # eq. (5)
+    if P[PARAM.series_mount] > 0.0:
         # damper behind a mount spring k_m (|| c_m) with clearance +-gap;
         # the piston is massless, so its velocity follows from force balance
-        d = P[P_A1] * i + P[P_A0]
-        alpha = (P[P_B2] * i + P[P_B1]) * i + P[P_B0]
+        d = P[PARAM.a1] * i + P[PARAM.a0]
+        alpha = (P[PARAM.b2] * i + P[PARAM.b1]) * i + P[PARAM.b0]
         e = x - xd
-        g = P[P_GAP]
-        rest = P[P_C] * xd + alpha * z + P[P_F0]
+        g = P[PARAM.half_free_play]
+        rest = P[PARAM.c] * xd + alpha * z + P[PARAM.f0]
         if g == 0.0 or e > g or e < -g:
             ee = e - g if e > g else (e + g if e < -g else e)
-            km = P[P_K_MOUNT]
-            cm = P[P_C_MOUNT]
+            km = P[PARAM.k_mount]
+            cm = P[PARAM.c_mount]
             vp = (km * ee + cm * v - rest) / (d + cm)
             f_mr = km * ee + cm * (v - vp)
         else:
             # inside the clearance the piston relaxes under its own force, or is
             # held by its seal (free_play_hold = 1: a pure backlash)
-            vp = -rest / d * (1.0 - P[P_FP_HOLD])
+            vp = -rest / d * (1.0 - P[PARAM.free_play_hold])
             f_mr = 0.0
         dxd = vp
-        dz = P[P_DELTA] * vp - P[P_BETA] * vp * abs(z) - P[P_GAMMA] * z * abs(vp)
+        dz = P[PARAM.delta] * vp - P[PARAM.beta] * vp * abs(z) - P[PARAM.gamma] * z * abs(vp)
     else:
         f_mr, dz = damper_force(x, v, z, i, P)                    # eqs. (2)-(4)
         dxd = 0.0
-    f_slide = P[P_F_C]
-    if P[P_F_ST] > 0.0:
-        r = v * P[P_INV_V_ST]
-        f_slide += P[P_F_ST] * math.exp(-r * r)                    # Stribeck breakaway
-    f = -P[P_K_SPRING] * x - f_slide * tanh_fast(v * P[P_INV_V_F]) - P[P_C_F] * v - f_mr
-    xs = P[P_X_STOP]
+    f_slide = P[PARAM.f_coulomb]
+    if P[PARAM.f_stiction] > 0.0:
+        r = v * P[PARAM.inv_v_stribeck]
+        f_slide += P[PARAM.f_stiction] * math.exp(-r * r)          # Stribeck breakaway
+    f = -P[PARAM.k_spring] * x - f_slide * tanh_fast(v * P[PARAM.inv_v_friction]) - P[PARAM.c_friction] * v - f_mr
+    xs = P[PARAM.x_stop]
     if x > xs:
-        f -= P[P_K_STOP] * (x - xs) + P[P_C_STOP] * v
+        f -= P[PARAM.k_stop] * (x - xs) + P[PARAM.c_stop] * v
     elif x < -xs:
-        f -= P[P_K_STOP] * (x + xs) + P[P_C_STOP] * v
+        f -= P[PARAM.k_stop] * (x + xs) + P[PARAM.c_stop] * v
     dvb1 = 0.0
     dvb2 = 0.0
-    if P[P_INV_MB1] > 0.0:
-        fb = P[P_KB1] * (xb1 - x) + P[P_CB1] * (vb1 - v)
+    if P[PARAM.inv_m_body1] > 0.0:
+        fb = P[PARAM.k_body1] * (xb1 - x) + P[PARAM.c_body1] * (vb1 - v)
         f += fb
-        dvb1 = -fb * P[P_INV_MB1] - ab
-    if P[P_INV_MB2] > 0.0:
-        fb = P[P_KB2] * (xb2 - x) + P[P_CB2] * (vb2 - v)
+        dvb1 = -fb * P[PARAM.inv_m_body1] - ab
+    if P[PARAM.inv_m_body2] > 0.0:
+        fb = P[PARAM.k_body2] * (xb2 - x) + P[PARAM.c_body2] * (vb2 - v)
         f += fb
-        dvb2 = -fb * P[P_INV_MB2] - ab
-    a_seat = f * P[P_INV_M_SEAT]                                  # eq. (1)
+        dvb2 = -fb * P[PARAM.inv_m_body2] - ab
+    a_seat = f * P[PARAM.inv_m_seat]                              # eq. (1)
     return (v, a_seat - ab, dz, di, dxd, vb1, dvb1, vb2, dvb2), a_seat, f_mr
 
 
@@ -267,7 +322,7 @@ def _axpy(y, c, k):
 @njit(**_INLINE)
 def _with_di(k, y, u, P):
     """``k`` with its current derivative recomputed for voltage ``u`` (FSAL reuse)."""
-    return (k[0], k[1], k[2], (P[P_K_MR] * u - y[3]) * P[P_INV_T_MR], k[4], k[5], k[6],
+    return (k[0], k[1], k[2], (P[PARAM.k_mr] * u - y[3]) * P[PARAM.inv_t_mr], k[4], k[5], k[6],
             k[7], k[8])
 
 
@@ -295,25 +350,25 @@ def rk4_step(y, k1, ab_mid, ab_end, u, h, P):
 @njit(**_INLINE)
 def clip_u(u, P):
     """Eq. (7): the driver's voltage limits (NaN falls to u_min)."""
-    if u >= P[P_U_MAX]:
-        return P[P_U_MAX]
-    if u >= P[P_U_MIN]:
+    if u >= P[PARAM.u_max]:
+        return P[PARAM.u_max]
+    if u >= P[PARAM.u_min]:
         return u
-    return P[P_U_MIN]
+    return P[PARAM.u_min]
 
 
 @njit(**_HOT)
 def _delayed_u(S, P, k, j, n_sub, Ts):
     """Mean over sub-step ``j`` of sample ``k`` of the held command delayed by
     ``delay_s`` (exact for a zero-order-hold signal, continuous in the delay)."""
-    H = S.shape[0] - S_RING
-    s0 = k + j / n_sub - P[P_DELAY] / Ts
+    H = S.shape[0] - STATE.delay_line
+    s0 = k + j / n_sub - P[PARAM.delay_s] / Ts
     m = math.floor(s0)
     w0 = min(m + 1.0 - s0, 1.0 / n_sub)
     mi = int(m)
     u_rest = clip_u(0.0, P)
-    u0 = S[S_RING + mi % H] if mi >= 0 else u_rest
-    u1 = S[S_RING + (mi + 1) % H] if mi + 1 >= 0 else u_rest
+    u0 = S[STATE.delay_line + mi % H] if mi >= 0 else u_rest
+    u1 = S[STATE.delay_line + (mi + 1) % H] if mi + 1 >= 0 else u_rest
     return (w0 * u0 + (1.0 / n_sub - w0) * u1) * n_sub
 
 
@@ -324,7 +379,7 @@ def load_y(S):
 
 @njit(**_INLINE)
 def store_y(S, y):
-    for q in range(NY):
+    for q in range(N_INTEGRATED):
         S[q] = y[q]
 
 
@@ -338,8 +393,8 @@ def start(S, P, ab, u):
 def _boundary(y, P, stop):
     """Signed distance to the limit stops (``stop``) or into the free play's contact."""
     if stop:
-        return abs(y[0]) - P[P_X_STOP]
-    return abs(y[0] - y[4]) - P[P_GAP]
+        return abs(y[0]) - P[PARAM.x_stop]
+    return abs(y[0] - y[4]) - P[PARAM.half_free_play]
 
 
 @njit(**_HOT)
@@ -364,9 +419,9 @@ def _substeps(S, P, y, k1, k, a0, a1, u_now, Ts, n_sub, delayed):
     a_seat = 0.0
     f_mr = 0.0
     da = a1 - a0 if n_sub == 1 else (a1 - a0) / n_sub  # the same bits, without a division per sample
-    xs = P[P_X_STOP]
-    g = P[P_GAP]
-    gap = g > 0.0 and P[P_SERIES] > 0.0
+    xs = P[PARAM.x_stop]
+    g = P[PARAM.half_free_play]
+    gap = g > 0.0 and P[PARAM.series_mount] > 0.0
     on_stop = abs(y[0]) > xs
     in_contact = gap and abs(y[0] - y[4]) > g
     for j in range(n_sub):
@@ -391,57 +446,57 @@ def advance_sample(S, P, y, k1, a0, a1, u_cmd, Ts, n_sub):
     plant's ``n_sub`` RK4 sub-steps (:func:`plant_substeps`, which the caller
     takes once per run of samples). Returns ``(y, k1_next, a_seat, F_mr)`` at the
     end of the sample."""
-    k = int(S[S_K])
+    k = int(S[STATE.samples_integrated])
     u_now = clip_u(u_cmd, P)
-    if P[P_DRIVER_TAU] > 0.0:
+    if P[PARAM.driver_tau_s] > 0.0:
         # the driver's first-order lag on the held command, exact per sample for a
         # held input (the lagged value is then held), from steady state at the start
         if k == 0:
-            S[S_UF] = u_now
-        a = math.exp(-Ts / P[P_DRIVER_TAU])
-        S[S_UF] = a * S[S_UF] + (1.0 - a) * u_now
-        u_now = S[S_UF]
-    delayed = P[P_DELAY] > 0.0
+            S[STATE.u_lagged] = u_now
+        a = math.exp(-Ts / P[PARAM.driver_tau_s])
+        S[STATE.u_lagged] = a * S[STATE.u_lagged] + (1.0 - a) * u_now
+        u_now = S[STATE.u_lagged]
+    delayed = P[PARAM.delay_s] > 0.0
     if delayed:
-        S[S_RING + k % (S.shape[0] - S_RING)] = u_now
+        S[STATE.delay_line + k % (S.shape[0] - STATE.delay_line)] = u_now
     y, k1n, a_seat, f_mr = _substeps(S, P, y, k1, k, a0, a1, u_now, Ts, n_sub, delayed)
-    S[S_VS] += 0.5 * (a0 + a1) * Ts
-    S[S_K] = k + 1
+    S[STATE.v_base] += 0.5 * (a0 + a1) * Ts
+    S[STATE.samples_integrated] = k + 1
     return y, k1n, a_seat, f_mr
 
 
 @njit(**_INLINE)
-def _record(S, y, a_seat, f_mr, rec, k):
+def record_sample(S, y, a_seat, f_mr, rec, k):
     """Row ``k`` of ``rec`` for the state ``y`` (base velocity from ``S``)."""
-    rec[k, R_A_SEAT] = a_seat
-    rec[k, R_X] = y[0]
-    rec[k, R_V] = y[1]
-    rec[k, R_I] = y[3]
-    rec[k, R_F_MR] = f_mr
-    rec[k, R_V_ABS] = y[1] + S[S_VS]
+    rec[k, TRAJECTORY.a_seat] = a_seat
+    rec[k, TRAJECTORY.x_rel] = y[0]
+    rec[k, TRAJECTORY.v_rel] = y[1]
+    rec[k, TRAJECTORY.i] = y[3]
+    rec[k, TRAJECTORY.f_damper] = f_mr
+    rec[k, TRAJECTORY.v_abs] = y[1] + S[STATE.v_base]
 
 
 @njit(**_HOT)
 def integrate(S, P, a_base, u, Ts, n_sub, rec):
     """Open loop from the current state over the samples of ``a_base`` (length N)
-    with per-sample held commands ``u``; ``rec`` (N x NR) receives a_seat, x, v,
+    with per-sample held commands ``u``; ``rec`` (N x TRAJECTORY.size) receives a_seat, x, v,
     i, F_mr and v_abs at every sample time, row 0 being the current state."""
     N = a_base.shape[0]
     Pt = p_tuple(P)
     k1, a_seat, f_mr = start(S, Pt, a_base[0], u[0])
     y = load_y(S)
-    _record(S, y, a_seat, f_mr, rec, 0)
+    record_sample(S, y, a_seat, f_mr, rec, 0)
     n_sub = plant_substeps(Pt, Ts, n_sub)
     for k in range(N - 1):
         y, k1, a_seat, f_mr = advance_sample(S, Pt, y, k1, a_base[k], a_base[k + 1], u[k], Ts, n_sub)
-        _record(S, y, a_seat, f_mr, rec, k + 1)
+        record_sample(S, y, a_seat, f_mr, rec, k + 1)
     store_y(S, y)
 
 
 @njit(cache=True, fastmath=_FM, parallel=True)
 def integrate_batch(S, P, a_base, u, Ts, n_sub, rec):
-    """:func:`integrate` for a batch: ``S`` (B x ns), ``P`` (B x NP), ``a_base`` and
-    ``u`` (B x N), ``rec`` (B x N x NR); plants run in parallel threads."""
+    """:func:`integrate` for a batch: ``S`` (B x ns), ``P`` (B x PARAM.size), ``a_base`` and
+    ``u`` (B x N), ``rec`` (B x N x TRAJECTORY.size); plants run in parallel threads."""
     for b in prange(S.shape[0]):
         integrate(S[b], P[b], a_base[b], u[b], Ts, n_sub, rec[b])
 

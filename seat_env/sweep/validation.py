@@ -31,54 +31,32 @@ def tag(load_kg: float, rms_ms2: float) -> str:
     return f"{load_kg:g}kg_{rms_ms2:g}"
 
 
-def _excitations(env, rms_values, seeds) -> dict[float, np.ndarray]:
-    from ..excitation import white_noise_batch
-
-    return {r: white_noise_batch([r] * len(seeds), env.n_samples / env.sample_hz, env.sample_hz, list(seeds),
-                                 band_hz=env.band_hz) for r in rms_values}
-
-
 def policy_criteria(agent, front: dict[str, Any]) -> list[dict[str, float]]:
     """TFE and s_tx of ``agent`` (a :class:`agents.policy.PolicyAgent`) at each
-    front point, mean over the front's seeds, deterministic actions."""
-    from .. import metrics
+    front point, mean over the front's seeds, deterministic actions
+    (:func:`seat_env.evaluation.evaluate_batch`)."""
+    from ..env_settings import EnvSettings
+    from ..evaluation import EvalEpisode, evaluate_batch
     from ..params import load_params
-    from ..simulate import ST_N, ST_SUM_AW2, W_OBS, W_ST
-    from ..vector import SeatSuspensionVectorEnv
 
     seeds = list(front["seeds"])
     points = [(p["load_kg"], p["rms_ms2"]) for p in front["points"]]
     conds = [(m, r, j) for m, r in points for j in range(len(seeds))]
-    venv = SeatSuspensionVectorEnv(len(conds), autoreset_mode="same_step", plant=load_params(front["plant"]),
-                                   episode_s=float(front["duration_s"]))
-    exc = _excitations(venv.template, sorted({r for _, r in points}), seeds)
-    obs = np.zeros((len(conds), venv.single_observation_space.shape[0]), dtype=np.float32)
-    venv.reset(seed=[seeds[j] for _, _, j in conds])
-    for i, (m, r, j) in enumerate(conds):
-        mask = np.zeros(len(conds), bool)
-        mask[i] = True
-        o, _ = venv.reset(options={"reset_mask": mask, "load_kg": m, "a_base": exc[r][j]})
-        obs[i] = o[i]
+    settings = EnvSettings(plant=load_params(front["plant"]), episode_s=float(front["duration_s"]))
+    exc = {r: settings.noise([r] * len(seeds), seeds) for r in sorted({r for _, r in points})}
     agent.reset()
-    skip = int(round(metrics.SKIP_S * venv.template.control_hz))
-    sum_aw2 = np.zeros(len(conds))
-    n_aw = np.zeros(len(conds))
-    s_tx = np.zeros(len(conds))
-    for k in range(venv._steps_per_episode):
+
+    def policy(obs: np.ndarray) -> np.ndarray:
         u, _ = agent.predict(obs, deterministic=True)
-        obs, _, _, _, info = venv.step(np.asarray(u, dtype=np.float32).reshape(len(conds), 1))
-        if k >= skip:
-            st = venv._W[:, W_ST:W_OBS]
-            sum_aw2 += st[:, ST_SUM_AW2]
-            n_aw += st[:, ST_N]
-        s_tx = info["s_tx_mm"]
-    fs = venv.template.sample_hz
-    tfe = np.array([np.sqrt(sum_aw2[i] / n_aw[i]) / metrics.weighted_rms(exc[r][j], fs)
-                    for i, (_, r, j) in enumerate(conds)])
+        return np.asarray(u, dtype=np.float32).reshape(len(conds), 1)
+
+    st = evaluate_batch(policy, [EvalEpisode(m, a_base=exc[r][j]) for m, r, j in conds], settings,
+                        seeds=[seeds[j] for _, _, j in conds])
     out = []
     for m, r in points:
         rows = [i for i, c in enumerate(conds) if c[:2] == (m, r)]
-        out.append({"load_kg": m, "rms_ms2": r, "tfe": float(tfe[rows].mean()), "s_tx_mm": float(s_tx[rows].mean())})
+        out.append({"load_kg": m, "rms_ms2": r, "tfe": float(st.tfe[rows].mean()),
+                    "s_tx_mm": float(st.s_tx_mm[rows].mean())})
     return out
 
 
