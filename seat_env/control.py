@@ -9,9 +9,10 @@ A law is two per-plant vectors: its parameters ``L`` (:data:`LAW`, packed by
 :func:`law_vector`) and its own state ``X`` (``law_state``), which the law may
 read and update at every decision; a batch stacks both with one row per plant.
 The laws here are stateless (their state has :func:`law_state_size` 0 slots);
-a law that carries a state (an observer, a predictor) declares its slots, and
-the closed loop keeps them zeroed from the run's start
-(:data:`seat_env.simulate.step.LOOP_STATE`'s ``law_state`` tail).
+a law that carries a state (an observer, a predictor) declares its slots, the
+closed loop keeps them (:data:`seat_env.simulate.step.LOOP_STATE`'s ``law_state``
+tail, zeroed at the run's start), :func:`law_start` initialises them from the
+first observation and :func:`law_u` updates them at every decision.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ LAW = Layout(
     ("u_max", "highest command, V (eq. 7)"),
     ("x_guard", "stroke guard's threshold, m"),
     ("guard_on_skyhook", "1: the guard acts on top of sky-hook, 0: of u_min"),
+    tail=("law_specific", "parameters of a law beyond these (gains, observer matrices); a batch pads its rows"),
 )
 
 
@@ -67,6 +69,13 @@ def guard_u(x_rel, v_rel, x_guard, base_u, u_max):
     if abs(x_rel) > x_guard and x_rel * v_rel > 0.0:
         return u_max
     return base_u
+
+
+@njit(cache=True)
+def law_start(L, obs, X):
+    """A law's state ``X`` at the run's start, from the first observation ``obs``
+    (``X`` arrives zeroed; the laws here keep none)."""
+    return
 
 
 @njit(cache=True)

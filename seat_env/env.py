@@ -90,7 +90,9 @@ class SeatSuspensionEnv(gym.Env):
     normalize_wd      ``False``              divide the Wd term by the episode's mean-square
                                              Wd-weighted base acceleration (-TFE^2 per step)
     reward_fn         ``None``               a callable ``(stats, wd_scale) -> (r, r_wd, r_stop)``
-                                             replacing :class:`WdReward`
+                                             of the step's statistics
+                                             (:data:`seat_env.rewards.STEP_STATS`)
+                                             replacing :class:`~seat_env.rewards.WdReward`
     randomize         ``None``               plant parameters drawn per episode,
                                              ``{key: distribution}`` (:mod:`seat_env.randomize`);
                                              the draws are in ``info["randomized"]`` at reset

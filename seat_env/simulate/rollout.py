@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit, prange
 
 from .. import metrics
-from ..control import law_state_size, law_u, law_vector
+from ..control import law_start, law_state_size, law_u, law_vector
 from ..errors import InputError
 from ..excitation import Excitation
 from ..filters import highpass_pole
@@ -38,6 +38,7 @@ def rollout(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, rec):
     stats = np.empty(STEP_STATS.size)
     reset_observer(S, E, P, a_base[0], obs)
     law_state = E[LOOP_STATE.law_state:]
+    law_start(L, obs, law_state)
     k1, a_seat, f_mr = start(S, P, a_base[0], 0.0)
     K.record_sample(S, load_y(S), a_seat, f_mr, rec, 0)
     k = 0
