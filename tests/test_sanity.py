@@ -225,13 +225,13 @@ def test_memory_budget_refuses_in_one_line_naming_the_option(runs_dir, monkeypat
 def test_commands_estimate_their_memory_before_allocating(argv, words, tmp_path, capsys, monkeypatch):
     """Each refuses in one line, at once (no excitation drawn, no simulation run, no
     training env built), naming the option that would help."""
-    from seat_env._agents import agents_module
+    from seat_env.agents.training import sb3_trainer
     from seat_env.benchmark import controllers
     from seat_env.cli import main
 
     work = []
-    for owner, name in ((controllers, "_episode_excitations"), (controllers, "rollout_criteria"),
-                        (agents_module("train"), "make_vec_env")):
+    for owner, name in ((controllers, "episode_excitations"), (controllers, "rollout_criteria"),
+                        (sb3_trainer, "make_vec_env")):
         monkeypatch.setattr(owner, name, lambda *a, _name=name, **k: work.append(_name))
     tracemalloc.start()
     assert main(argv + (["--logdir", str(tmp_path / "run")] if argv[0] == "train" else [])) == 2

@@ -42,18 +42,6 @@ def assert_valid(doc, name: str) -> None:
     assert not found, found[:5]
 
 
-def agents_module(name: str):
-    """``agents.NAME`` wherever the agents live (the repository's ``agents/`` or ``seat_env.agents``)."""
-    import importlib
-
-    for module in (f"seat_env.agents.{name}", f"agents.{name}"):
-        try:
-            return importlib.import_module(module)
-        except ModuleNotFoundError:
-            continue
-    pytest.skip(f"no agents.{name} module in this checkout")
-
-
 def as_json(doc):
     """What a reader of the written file gets (tuples as lists, int keys as strings)."""
     return json.loads(json.dumps(doc))
@@ -340,16 +328,16 @@ def test_bench_speed_json_follows_the_schema(tmp_path):
 
 # ----------------------------------------------------------------------------- the export's contract
 
-BEST = ROOT / "agents" / "pretrained" / "best.zip"
+BEST = ROOT / "seat_env" / "agents" / "pretrained" / "best.zip"
 
 
 def test_the_shipped_policys_contract_follows_the_schema():
     """``agents.export.contract`` is what ``policy.json`` holds (without the export's
     ``check``, which the slow test below adds from a full export)."""
     pytest.importorskip("stable_baselines3")
-    if not BEST.exists():
-        pytest.skip("no shipped policy in this checkout")
-    contract, policy = agents_module("export").contract, agents_module("policy")
+    from seat_env.agents import export, policy
+
+    contract = export.contract
     doc = as_json(contract(policy.PolicyAgent.load(BEST), "0" * 64, "f" * 64))
     assert_valid(doc, "policy-contract")
     bad = copy.deepcopy(doc)
@@ -365,8 +353,6 @@ def test_an_exported_policy_json_follows_the_schema(tmp_path):
     """A full ``seat-env export-policy`` of ``best.zip`` (ONNX export and its check: ~15-30 s)."""
     pytest.importorskip("onnxruntime")
     pytest.importorskip("onnxscript")
-    if not BEST.exists():
-        pytest.skip("no shipped policy in this checkout")
     assert main(["export-policy", str(BEST), "--out", str(tmp_path / "x")]) == 0
     assert_valid(json.loads((tmp_path / "x" / "policy.json").read_text()), "policy-contract")
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from seat_env.memory import VECTOR_BYTES_PER_SAMPLE, check_memory, format_size
 from seat_env.registration import EPISODE_S
-from seat_env.sensors import NO
+from seat_env.sensors import OBS
 
 from .algorithm import Algorithm
 
@@ -24,7 +24,7 @@ def training_bytes(algo: Algorithm, cfg: dict, n_envs: int) -> tuple[float, str]
     Raises TypeError or ValueError on a config value the env or SB3 refuses itself."""
     env = dict(cfg.get("env", {}) or {})
     ev = cfg.get("eval", {}) or {}
-    obs_dim = NO * int(cfg.get("frame_stack", 1))
+    obs_dim = OBS.size * int(cfg.get("frame_stack", 1))
     buffer, what = algo.buffer(cfg.get("hyper", {}) or {}, n_envs, obs_dim)
     vector = n_envs * _episode_samples(env) * VECTOR_BYTES_PER_SAMPLE
     n_eval = len(ev.get("loads", [55.0, 90.0])) * len(ev.get("rms", [1.02, 1.36, 1.91]))
