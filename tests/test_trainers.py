@@ -8,11 +8,12 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from agents.policy import PolicyAgent, read_metadata  # noqa: E402
-from agents.train import load_train_config, make_vec_env, train  # noqa: E402
+from seat_env.agents.policy import PolicyAgent, read_metadata  # noqa: E402
+from seat_env.agents.training import load_train_config, train  # noqa: E402
+from seat_env.agents.training.sb3_trainer import make_vec_env  # noqa: E402
 from seat_env.errors import InputError  # noqa: E402
 
-from conftest import run_cli  # noqa: E402
+from conftest import run_main  # noqa: E402
 
 #: One load and intensity, 5 s episodes: a small problem that PPO improves on within seconds.
 LEARN = ["env.load_kg=55.0", "env.rms_ms2=1.36", "env.episode_s=5.0", "eval.every_steps=1000000",
@@ -38,7 +39,7 @@ def test_batched_ppo_trains_the_same_policy_as_sb3_bit_for_bit():
     import torch
     from stable_baselines3 import PPO
 
-    from agents.batched_ppo import BatchedPPO
+    from seat_env.agents.training.batched_ppo import BatchedPPO
 
     torch.set_num_threads(1)
     cfg = load_train_config("ppo", overrides=["env.episode_s=2.5"])
@@ -58,7 +59,7 @@ def _constant_line_margin(agent, duration_s=20.0, seed=32001):
     """The agent's TFE and stroke at 55 kg, 1.36 m/s^2 and its margin below the
     constant-voltage line (0..10 V) at its own stroke, on one excitation."""
     from seat_env.benchmark.controllers import front_or_edge, run_controller_benchmark
-    from seat_env.sweep.validation import score
+    from seat_env.benchmark.policy_score import score
 
     front = run_controller_benchmark(policy=None, seeds=[seed], duration_s=duration_s, loads=[55.0],
                                      rms_values=[1.36], progress=False)
@@ -91,9 +92,9 @@ def test_an_untrained_policy_does_not_pass_the_learning_bar(tmp_path):
 
 
 def test_trainer_key_is_checked_before_anything_is_made(tmp_path):
-    with pytest.raises(InputError, match="trainer 'fast'"):
+    with pytest.raises(InputError, match="trainer 'fast' is unknown"):
         train("ppo", overrides=["trainer=fast"], logdir=str(tmp_path / "x"))
-    with pytest.raises(InputError, match="sb3 for sac"):
+    with pytest.raises(InputError, match="trainer 'batched' does not train sac"):
         train("sac", overrides=["trainer=batched"], logdir=str(tmp_path / "y"))
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
 
@@ -122,10 +123,10 @@ def test_benchmark_training_reports_the_trainers_side_by_side(tmp_path):
     json.dumps(rec)
 
 
-def test_benchmark_training_cli_refuses_what_it_does_not_take():
-    bad = run_cli("benchmark", "training", "--seeds", "31001")
+def test_benchmark_training_cli_refuses_what_it_does_not_take(capsys):
+    bad = run_main(capsys, "benchmark", "training", "--seeds", "31001")
     assert bad.returncode == 2 and "validation seeds" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
-    bad = run_cli("benchmark", "training", "--trainers", "sb3,nope")
+    bad = run_main(capsys, "benchmark", "training", "--trainers", "sb3,nope")
     assert bad.returncode == 2 and "unknown trainer 'nope'" in bad.stderr
 
 
@@ -145,7 +146,7 @@ def test_batched_runs_log_the_same_tags_and_export_like_sb3_runs(tmp_path):
     seat_env.json + tensors and exports to ONNX within 1e-5 V."""
     pytest.importorskip("onnxscript")
     pytest.importorskip("onnxruntime")
-    from agents.export import episode_inputs, export_policy, sb3_volts
+    from seat_env.agents.export import episode_inputs, export_policy, sb3_volts
     from seat_env.deploy import OnnxPolicy
 
     short = ["n_envs=4", "hyper.n_steps=128", "hyper.batch_size=128", "hyper.n_epochs=2", "eval.every_steps=512",

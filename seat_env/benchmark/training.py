@@ -1,8 +1,8 @@
 """``seat-env benchmark training``: the PPO trainers side by side.
 
 Each row (:data:`TRAINERS`: SB3's own PPO loops on ``configs/train/ppo.yaml``, the
-baseline; ``agents.batched_ppo``'s loops on the same settings; both on
-``ppo-fast.yaml``) is one ``seat-env train`` run from a fresh start, with the same
+baseline; :mod:`seat_env.agents.training.batched_ppo`'s loops on the same
+settings; both on ``ppo-fast.yaml``) is one ``seat-env train`` run from a fresh start, with the same
 env, reward and seed, and:
 
 - **env-steps/s end to end**: timesteps over the training's wall time (model and
@@ -35,13 +35,13 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from ..errors import InputError
-from .controllers import FRONT_DURATION_S, FRONT_LOADS, FRONT_RMS
+from .controllers import FRONT_DURATION_S, FRONT_LOADS, FRONT_RMS, run_controller_benchmark
 
 #: Validation excitation seeds (those of the sweeps; the benchmark seeds 31001-31002 stay unseen).
 VALIDATION_SEEDS = (32001, 32002)
 #: The rows: a training config and its ``--set`` overrides. ``sb3``: SB3's own loops on
 #: ``configs/train/ppo.yaml`` (the baseline); ``batched``: the same settings through
-#: ``agents.batched_ppo`` (the same policy, bit for bit); ``fast``: ``ppo-fast.yaml``.
+#: ``seat_env.agents.training.batched_ppo`` (the same policy, bit for bit); ``fast``: ``ppo-fast.yaml``.
 TRAINERS: dict[str, tuple[str, list[str]]] = {
     "sb3": ("ppo", ["trainer=sb3"]),
     "batched": ("ppo", ["trainer=batched"]),
@@ -121,15 +121,15 @@ class FrontClock(BaseCallback):
         are put back afterwards, so that the training goes on as if unscored."""
         import torch
 
-        from .._agents import agents_module
-        from ..sweep.validation import score
+        from ..agents.policy import PolicyAgent
+        from ..agents.training.saving import save_policy
+        from .policy_score import score
 
         rng = torch.get_rng_state(), np.random.get_state()
         with tempfile.TemporaryDirectory(prefix="seat-env-bench-") as d:
             path = Path(d) / "policy.zip"
-            agents_module("train").save_policy(self.model, path, self.cfg, self.training_env, self.num_timesteps,
-                                               self.seed)
-            scored = score(agents_module("policy").PolicyAgent.load(path), self.front)
+            save_policy(self.model, path, self.cfg, self.training_env, self.num_timesteps, self.seed)
+            scored = score(PolicyAgent.load(path), self.front)
         torch.set_rng_state(rng[0])
         np.random.set_state(rng[1])
         s = scored["summary"]
@@ -165,18 +165,17 @@ def run_trainer(name: str, front: dict, max_steps: int, eval_every: int, seed: i
                 extra: Sequence[str] = ()) -> dict[str, Any]:
     """One row: a fresh ``seat-env train`` of trainer ``name`` up to the first
     policy that beats ``front`` (or ``max_steps``), timed and split."""
-    from .._agents import agents_module
+    from ..agents.training import load_train_config, train
 
-    train_mod = agents_module("train")
     config, own = TRAINERS[name]
     overrides = [*own, *extra]
-    cfg = train_mod.load_train_config("ppo", config, overrides)
+    cfg = load_train_config("ppo", config, overrides)
     n_envs = int(cfg.get("n_envs", 8))
     ref_before = bare_env_rate(n_envs, dict(cfg.get("env", {})))
     clock = FrontClock(front, cfg, seed, eval_every, stop_at_front)
     with tempfile.TemporaryDirectory(prefix="seat-env-bench-train-") as d:
         clock.start()
-        train_mod.train("ppo", config, overrides, total_timesteps=max_steps, seed=seed, logdir=str(Path(d) / name),
+        train("ppo", config, overrides, total_timesteps=max_steps, seed=seed, logdir=str(Path(d) / name),
                         progress=False, callbacks=[clock])
     ref_after = bare_env_rate(n_envs, dict(cfg.get("env", {})))
     (wall, cpu), (setup_wall, setup_cpu) = clock.end, clock.setup
@@ -196,15 +195,14 @@ def run_trainer(name: str, front: dict, max_steps: int, eval_every: int, seed: i
 
 def validation_front(progress: bool = True) -> dict[str, Any]:
     """The classical front on the validation seeds, as the sweeps compute it."""
-    from ..sweep.validation import validation_front as front_of
-
     if progress:
         import sys
 
         print(f"classical front on validation seeds {list(VALIDATION_SEEDS)} (not timed) ...", file=sys.stderr,
               flush=True)
-    return front_of({"plant": "paper", "seeds": list(VALIDATION_SEEDS), "duration_s": FRONT_DURATION_S,
-                     "loads": list(FRONT_LOADS), "rms": list(FRONT_RMS)})
+    return run_controller_benchmark(policy=None, plant="paper", seeds=list(VALIDATION_SEEDS),
+                                    duration_s=FRONT_DURATION_S, loads=FRONT_LOADS, rms_values=FRONT_RMS,
+                                    progress=False)
 
 
 def run_training_benchmark(trainers: Sequence[str] = DEFAULT_TRAINERS, max_steps: int = 3_000_000,
