@@ -65,6 +65,7 @@ not_in_nav: |
   /sweeps-on-ray.md
   /performance-notes.md
   /history-notes.md
+  /training-speed.md
 
 validation:
   omitted_files: warn

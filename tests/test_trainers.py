@@ -84,6 +84,23 @@ def test_each_trainer_learns_to_beat_constant_0v_at_the_same_stroke(tmp_path, tr
     assert read_metadata(rec["final_model"])["trainer"] == trainer
 
 
+def test_env_threads_sets_the_kernels_threads_and_refuses_what_numba_has_not(tmp_path):
+    import numba
+
+    from seat_env.agents.training.sb3_trainer import set_env_threads
+
+    most = numba.config.NUMBA_NUM_THREADS
+    set_env_threads(0)
+    assert numba.get_num_threads() == most
+    train("ppo", overrides=["n_envs=2", "hyper.n_steps=64", "hyper.batch_size=64", "hyper.n_epochs=1",
+                            "eval.every_steps=1000000", "checkpoint_every=1000000", "env.episode_s=3"],
+          total_timesteps=128, seed=1, logdir=str(tmp_path / "one"), progress=False)
+    assert numba.get_num_threads() == 1  # the config's default
+    for bad in (most + 1, -1, "two", True):
+        with pytest.raises(InputError, match="env_threads"):
+            set_env_threads(bad)
+
+
 def test_an_untrained_policy_does_not_pass_the_learning_bar(tmp_path):
     rec = train("ppo", overrides=["trainer=batched", *LEARN, "hyper.learning_rate=0.0"], total_timesteps=2048, seed=2,
                 logdir=str(tmp_path / "lr0"), progress=False)

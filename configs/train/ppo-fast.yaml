@@ -7,6 +7,7 @@ total_timesteps: 3000000
 n_envs: 128
 seed: 0
 torch_threads: 1
+env_threads: 1                     # numba threads of the vector env (0: one per core; beside torch, 1 is fastest)
 policy: MlpPolicy
 policy_kwargs: {net_arch: [64, 64], log_std_init: -1.0}
 policy_init_action: -1.0           # start at u_min (the passive seat at 0 V), in [-1, 1] units

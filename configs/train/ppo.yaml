@@ -1,14 +1,15 @@
 # seat-env train --algo ppo: PPO on the native vector env (SB3's PPO), CPU, one torch thread.
 # Every key can be overridden on the command line: --set hyper.learning_rate=1e-4 --set env.stroke_penalty=2
-# trainer: batched = agents.batched_ppo.BatchedPPO, SB3's PPO with whole-batch rollouts and updates (the same
-# policy as trainer: sb3 under the same settings, bit for bit); ppo-fast.yaml trades learning per step for speed
-# (docs/training-speed.md).
+# trainer: batched = seat_env.agents.training.batched_ppo.BatchedPPO, SB3's PPO with whole-batch rollouts and
+# updates (the same policy as trainer: sb3 under the same settings, bit for bit); ppo-fast.yaml trades learning
+# per step for speed (docs/training-speed.md).
 algo: ppo
 trainer: batched
 total_timesteps: 3000000
 n_envs: 8
 seed: 0
 torch_threads: 1
+env_threads: 1                     # numba threads of the vector env (0: one per core; beside torch, 1 is fastest)
 policy: MlpPolicy
 policy_kwargs: {net_arch: [64, 64], log_std_init: -1.0}
 policy_init_action: -1.0           # start at u_min (the passive seat at 0 V), in [-1, 1] units

@@ -25,6 +25,7 @@ The front is computed once, before any trainer runs, and is not in any timing.
 
 from __future__ import annotations
 
+import os
 import statistics
 import tempfile
 import time
@@ -40,16 +41,21 @@ from .controllers import FRONT_DURATION_S, FRONT_LOADS, FRONT_RMS, run_controlle
 #: Validation excitation seeds (those of the sweeps; the benchmark seeds 31001-31002 stay unseen).
 VALIDATION_SEEDS = (32001, 32002)
 #: The rows: a training config and its ``--set`` overrides. ``sb3``: SB3's own loops on
-#: ``configs/train/ppo.yaml`` (the baseline); ``batched``: the same settings through
+#: ``configs/train/ppo.yaml`` with the env's kernels on numba's default threads (PPO as it
+#: trained before ``env_threads``; the baseline); ``sb3-1t``: the same on one env thread;
+#: ``batched``: ppo.yaml's settings through
 #: ``seat_env.agents.training.batched_ppo`` (the same policy, bit for bit); ``fast``: ``ppo-fast.yaml``.
 TRAINERS: dict[str, tuple[str, list[str]]] = {
-    "sb3": ("ppo", ["trainer=sb3"]),
+    "sb3": ("ppo", ["trainer=sb3", "env_threads=0"]),
+    "sb3-1t": ("ppo", ["trainer=sb3"]),
     "batched": ("ppo", ["trainer=batched"]),
     "sb3-fast": ("ppo-fast", ["trainer=sb3"]),
     "fast": ("ppo-fast", ["trainer=batched"]),
 }
 #: What each row is, for the table.
-TRAINER_NOTES = {"sb3": "SB3 PPO loops, ppo.yaml (8 envs x 1024 steps, batch 512, 10 epochs)",
+TRAINER_NOTES = {"sb3": "SB3 PPO loops, ppo.yaml (8 envs x 1024 steps, batch 512, 10 epochs), env on numba's "
+                        "default threads",
+                 "sb3-1t": "SB3 PPO loops, ppo.yaml, env on one thread",
                  "batched": "BatchedPPO, ppo.yaml",
                  "sb3-fast": "SB3 PPO loops, ppo-fast.yaml (128 envs x 64 steps, batch 2048, 5 epochs)",
                  "fast": "BatchedPPO, ppo-fast.yaml"}
@@ -142,9 +148,13 @@ class FrontClock(BaseCallback):
 
 def bare_env_rate(n_envs: int, env_kwargs: dict, window_s: float = 1.0, rounds: int = 3) -> float:
     """Env-steps/s of the native vector env of ``n_envs`` stepping uniform random
-    voltages (median of ``rounds`` windows): what the env allows."""
+    voltages (median of ``rounds`` windows) on one numba thread, as the trainers
+    step it (``env_threads: 1``): what the env allows."""
+    import numba
+
     from ..vector import SeatSuspensionVectorEnv
 
+    numba.set_num_threads(1)
     kw = {k: v for k, v in env_kwargs.items() if k != "randomize"}
     venv = SeatSuspensionVectorEnv(n_envs, autoreset_mode="same_step", **kw)
     venv.reset(seed=0)
@@ -206,7 +216,8 @@ def validation_front(progress: bool = True) -> dict[str, Any]:
 
 
 def run_training_benchmark(trainers: Sequence[str] = DEFAULT_TRAINERS, max_steps: int = 3_000_000,
-                           eval_every: int = 100_000, seed: int = 1, stop_at_front: bool = True, progress: bool = True, front: dict | None = None,
+                           eval_every: int = 100_000, seed: int = 1, stop_at_front: bool = True,
+                           progress: bool = True, front: dict | None = None,
                            extra: Sequence[str] = ()) -> dict[str, Any]:
     """Every row of ``trainers`` (:data:`TRAINERS`), one after the other, each from a
     fresh start, against one validation front (``front``: one computed
@@ -218,6 +229,7 @@ def run_training_benchmark(trainers: Sequence[str] = DEFAULT_TRAINERS, max_steps
     if max_steps <= 0 or eval_every <= 0:
         raise InputError("--total-timesteps and --eval-every must be positive")
     front = front if front is not None else validation_front(progress)
+    load_before = os.getloadavg()[0]
     rows = []
     for name in trainers:
         if progress:
@@ -230,27 +242,32 @@ def run_training_benchmark(trainers: Sequence[str] = DEFAULT_TRAINERS, max_steps
     for r in rows:
         r["speedup_vs_first"] = r["steps_per_s"] / base
     return {"seed": seed, "max_steps": max_steps, "eval_every": eval_every, "validation_seeds": list(VALIDATION_SEEDS),
-            "rows": rows,
+            "load_average": [load_before, os.getloadavg()[0]], "cpus": os.cpu_count(), "rows": rows,
             "note": "front computed once on the validation seeds before any trainer, outside every timing; "
                     "scoring time excluded from wall and time-to-front"}
 
 
 def format_training(result: dict[str, Any]) -> str:
     """The side-by-side table of :func:`run_training_benchmark`."""
+    load = result.get("load_average", [float("nan")] * 2)
     lines = [f"PPO trainers, seed {result['seed']}, scored every "
-             f"{result['eval_every']} steps on validation seeds {result['validation_seeds']} (front not timed)",
-             f"{'trainer':>8} {'config':>9} {'envs':>5} {'steps/s':>9} {'x bare env':>10} {'x first':>8} {'collect':>8} "
-             f"{'update':>8} {'to front':>10} {'steps':>9} {'worst margin':>12}"]
+             f"{result['eval_every']} steps on validation seeds {result['validation_seeds']} (front not timed); "
+             f"load average {load[0]:.1f} -> {load[1]:.1f} on {result.get('cpus')} CPUs",
+             f"{'trainer':>8} {'config':>9} {'envs':>5} {'steps/s':>9} {'x bare env':>10} {'x first':>8} "
+             f"{'CPU us/step':>11} {'collect':>8} {'update':>8} {'to front':>10} {'steps':>9} {'worst margin':>12}"]
     for r in result["rows"]:
         busy = r["collect_wall_s"] + r["update_wall_s"]
         ttf = "not reached" if r["time_to_front_s"] is None else f"{r['time_to_front_s']:.0f} s"
         stf = "-" if r["steps_to_front"] is None else f"{r['steps_to_front']}"
         worst = f"{r['scores'][-1]['worst_margin']:+.3f}" if r["scores"] else "-"
-        lines.append(f"{r['trainer']:>8} {r['config']:>9} {r['n_envs']:>5} {r['steps_per_s']:>9.0f} {r['fraction_of_bare_env']:>10.3f} "
-                     f"{r['speedup_vs_first']:>8.2f} {100 * r['collect_wall_s'] / busy:>7.0f}% "
+        lines.append(f"{r['trainer']:>8} {r['config']:>9} {r['n_envs']:>5} {r['steps_per_s']:>9.0f} "
+                     f"{r['fraction_of_bare_env']:>10.3f} "
+                     f"{r['speedup_vs_first']:>8.2f} {1e6 * r['cpu_s'] / max(r['timesteps'], 1):>11.1f} "
+                     f"{100 * r['collect_wall_s'] / busy:>7.0f}% "
                      f"{100 * r['update_wall_s'] / busy:>7.0f}% {ttf:>10} {stf:>9} {worst:>12}")
     lines.append("(steps/s: timesteps over training wall time, validation scoring excluded; x bare env: over the "
-                 "native vector env of the same size stepping random voltages in the same process; collect/update: "
+                 "native vector env of the same size stepping random voltages in the same process; CPU us/step: "
+                 "the process's CPU time per env-step, scoring excluded; collect/update: "
                  "shares of the wall time after setup; to front: wall time to the first policy below the classical "
                  "front by > 0.005 at >= 5 of 6 points and nowhere worse than -0.01)")
     return "\n".join(lines)

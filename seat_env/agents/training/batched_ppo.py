@@ -190,7 +190,8 @@ class BatchedPPO(PPO):
             advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
         log_ratio = log_prob - mb["log_probs"]
         ratio = torch.exp(log_ratio)
-        policy_loss = -torch.min(advantages * ratio, advantages * torch.clamp(ratio, 1 - clip_range, 1 + clip_range)).mean()
+        clipped = torch.clamp(ratio, 1 - clip_range, 1 + clip_range)
+        policy_loss = -torch.min(advantages * ratio, advantages * clipped).mean()
         if clip_range_vf is not None:
             values = mb["values"] + torch.clamp(values - mb["values"], -clip_range_vf, clip_range_vf)
         value_loss = torch.nn.functional.mse_loss(mb["returns"], values)

@@ -17,9 +17,9 @@ from seat_env.randomize import flatten_spec
 from .algorithms import ALGOS, algorithm
 
 #: Top-level keys of a training config (a config file may add its own).
-TOP_KEYS = ("algo", "total_timesteps", "n_envs", "seed", "torch_threads", "policy", "policy_kwargs",
-            "policy_init_action", "rescale_actions", "obs_scale", "frame_stack", "env", "hyper", "eval",
-            "checkpoint_every", "checkpoint_every_s", "action_noise_std", "trainer")
+TOP_KEYS = ("algo", "total_timesteps", "n_envs", "seed", "torch_threads", "env_threads", "policy",
+            "policy_kwargs", "policy_init_action", "rescale_actions", "obs_scale", "frame_stack", "env", "hyper",
+            "eval", "checkpoint_every", "checkpoint_every_s", "action_noise_std", "trainer")
 EVAL_KEYS = ("every_steps", "loads", "rms", "duration_s", "seed")
 #: Sections whose keys are checked (the others are free-form below the top level).
 SECTIONS = ("env", "hyper", "eval", "policy_kwargs")

@@ -29,15 +29,28 @@ def make_vec_env(cfg: dict, n_envs: int, seed: int):
                             **dict(cfg.get("env", {})))
 
 
+def set_env_threads(value) -> None:
+    """Threads of the native vector env's numba kernels in this process (the config's
+    ``env_threads``: 1 to the number of cores, or 0 for numba's default, one per core).
+    numba's OpenMP pool is torch's: beside torch on one thread, the kernel on two
+    threads stepped about 100x slower (docs/training-speed.md), so the default is 1."""
+    import numba
+
+    most = int(numba.config.NUMBA_NUM_THREADS)
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= most:
+        raise InputError(f"env_threads {value!r}: use a whole number from 0 (one per core) to {most}")
+    numba.set_num_threads(value or most)
+
+
 def build_model(plan: RunPlan, vec, model_class=None):
     """The SB3 model of ``plan`` on ``vec`` (``model_class``: an SB3 class of the same
     arguments; default the algorithm's); a config value SB3 refuses is one line."""
     algo = algorithm(plan.algo)
     cfg = plan.cfg
+    cls = model_class or algo.model_class()
     try:
-        return (model_class or algo.model_class())(cfg.get("policy", "MlpPolicy"), vec, seed=plan.seed, device="cpu", verbose=0,
-                                  tensorboard_log=str(plan.run_dir), policy_kwargs=algo.policy_kwargs(cfg),
-                                  **algo.model_kwargs(cfg))
+        return cls(cfg.get("policy", "MlpPolicy"), vec, seed=plan.seed, device="cpu", verbose=0,
+                   tensorboard_log=str(plan.run_dir), policy_kwargs=algo.policy_kwargs(cfg), **algo.model_kwargs(cfg))
     except (TypeError, ValueError, AssertionError) as exc:  # SB3 checks some values with assert
         raise InputError(f"training config: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") \
             from None
@@ -70,6 +83,7 @@ class SB3Trainer:
         import torch
 
         torch.set_num_threads(int(plan.cfg.get("torch_threads", 1)))
+        set_env_threads(plan.cfg.get("env_threads", 1))
         check_training_memory(algorithm(plan.algo), plan.cfg, plan.n_envs)
         vec = make_vec_env(plan.cfg, plan.n_envs, plan.seed)
         model = build_model(plan, vec, self.model_class(plan.algo))
