@@ -43,6 +43,7 @@ VALIDATION_SEEDS = (32001, 32002)
 #: The rows: a training config and its ``--set`` overrides. ``sb3``: SB3's own loops on
 #: ``configs/train/ppo.yaml`` with the env's kernels on numba's default threads (PPO as it
 #: trained before ``env_threads``; the baseline); ``sb3-1t``: the same on one env thread;
+#: ``wide``: ``ppo-wide.yaml`` (ppo.yaml's update on 64 envs x 128 steps);
 #: ``batched``: ppo.yaml's settings through
 #: ``seat_env.agents.training.batched_ppo`` (the same policy, bit for bit); ``fast``: ``ppo-fast.yaml``.
 TRAINERS: dict[str, tuple[str, list[str]]] = {
@@ -51,6 +52,7 @@ TRAINERS: dict[str, tuple[str, list[str]]] = {
     "batched": ("ppo", ["trainer=batched"]),
     "sb3-fast": ("ppo-fast", ["trainer=sb3"]),
     "fast": ("ppo-fast", ["trainer=batched"]),
+    "wide": ("ppo-wide", ["trainer=batched"]),
 }
 #: What each row is, for the table.
 TRAINER_NOTES = {"sb3": "SB3 PPO loops, ppo.yaml (8 envs x 1024 steps, batch 512, 10 epochs), env on numba's "
@@ -58,7 +60,8 @@ TRAINER_NOTES = {"sb3": "SB3 PPO loops, ppo.yaml (8 envs x 1024 steps, batch 512
                  "sb3-1t": "SB3 PPO loops, ppo.yaml, env on one thread",
                  "batched": "BatchedPPO, ppo.yaml",
                  "sb3-fast": "SB3 PPO loops, ppo-fast.yaml (128 envs x 64 steps, batch 2048, 5 epochs)",
-                 "fast": "BatchedPPO, ppo-fast.yaml"}
+                 "fast": "BatchedPPO, ppo-fast.yaml",
+                 "wide": "BatchedPPO, ppo-wide.yaml (64 envs x 128 steps, batch 512, 10 epochs)"}
 #: The rows a plain ``seat-env benchmark training`` runs.
 DEFAULT_TRAINERS = ("sb3", "batched", "fast")
 

@@ -39,7 +39,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--effects", metavar="SPEC;SPEC", help="(robustness) one plant per effect spec "
                    "NAME:key=value,... (as simulate --effect); default: each catalogue effect at its typical value")
     p.add_argument("--quick", action="store_true", help="(speed) shorter timing windows")
-    p.add_argument("--trainers", metavar="A,B", help="(training) rows to run: sb3, batched, sb3-fast, fast "
+    p.add_argument("--trainers", metavar="A,B", help="(training) rows to run: sb3, sb3-1t, batched, sb3-fast, fast, wide "
                                                      "(default sb3,batched,fast)")
     p.add_argument("--total-timesteps", type=o.whole(1), help="(training) budget per trainer (default 3000000)")
     p.add_argument("--eval-every", type=o.whole(1), help="(training) steps between validation scores "

@@ -3,9 +3,10 @@
 A trainer has a ``name`` and ``train(plan, progress, callbacks) -> record``
 (the ``train.json`` mapping, or the interrupted record with ``interrupted``,
 ``timesteps`` and ``model``). The config's ``trainer`` key chooses one
-(default ``sb3``, :class:`~.sb3_trainer.SB3Trainer`); a second trainer of an
-algorithm (e.g. a faster PPO) is a module with such a class, listed in
-:data:`TRAINERS`, and is reached by ``seat-env train --algo ppo --set trainer=NAME``.
+(default ``sb3``, :class:`~.sb3_trainer.SB3Trainer`; ``batched``,
+:class:`~.batched_trainer.BatchedTrainer`, is PPO on whole-batch loops); a trainer
+is a module with such a class, listed in :data:`TRAINERS`, and is reached by
+``seat-env train --algo ppo --set trainer=NAME``.
 """
 
 from __future__ import annotations
