@@ -64,7 +64,6 @@ not_in_nav: |
   /diagnosis-benchmark.md
   /sweeps-on-ray.md
   /performance-notes.md
-  /history-notes.md
 
 validation:
   omitted_files: warn

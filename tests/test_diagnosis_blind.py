@@ -274,6 +274,7 @@ def test_nominal_plus_noise_is_none(tmp_path):
     assert result["gap"]["gap_db"] <= 2 * result["gap"]["noise_floor_db"] + 0.01, info
 
 
+@pytest.mark.slow
 def test_two_mass_body_is_named_by_one_mass_candidate(tmp_path):
     result, prof, values, info = blind_case("two_mass", tmp_path)
     v = result["verdict"]
@@ -286,8 +287,10 @@ def _names(v) -> set:
     return {c["name"] for c in v["components"]}
 
 
-#: Cases run by `make test-slow` only (the default suite keeps to its 10-minute budget).
-SLOW = {"driver_lag"}
+#: Cases run by `make test-slow` only, so that the default suite keeps to its 4-minute budget on
+#: two cores: one compound (``stiff_spring``) stays in the default run.
+SLOW = {"driver_lag", "body_and_delay", "body_and_wide_stops", "free_play_and_stiction",
+        "backlash_soft_contact"}
 
 
 def _marks(cases):
