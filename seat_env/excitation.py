@@ -51,7 +51,7 @@ class Excitation:
         return float(np.sqrt(np.mean(self.a_base ** 2)))
 
 
-def _smoothstep(t: np.ndarray, ramp_s: float):
+def smoothstep(t: np.ndarray, ramp_s: float):
     """Quintic fade-in w(t) on ``0 <= t < ramp_s`` and its first two derivatives."""
     tau = t / ramp_s
     w = tau ** 3 * (10 - 15 * tau + 6 * tau ** 2)
@@ -106,7 +106,7 @@ def _head_terms(pl_n_fft: int, i0: int, i1: int, m: int, w: np.ndarray):
 
 
 @lru_cache(maxsize=4)
-def _plan(n: int, fs: float, lo: float, hi: float, ramp_s: float) -> _Plan:
+def synthesis_plan(n: int, fs: float, lo: float, hi: float, ramp_s: float) -> _Plan:
     """The plan; its ``head`` turns a row's in-band spectrum into the fade-in's term
     ``w'' q + 2 w' v`` in one real matrix product (:func:`_head_terms`)."""
     n_fft = sp_fft.next_fast_len(n, real=True)  # synthesised on a fast FFT length, then cut to n
@@ -114,7 +114,7 @@ def _plan(n: int, fs: float, lo: float, hi: float, ramp_s: float) -> _Plan:
     i0, i1 = int(np.searchsorted(f, lo, "left")), int(np.searchsorted(f, hi, "right"))  # f[i0:i1] in band
     w = 2 * np.pi * f[i0:i1]
     m = min(n, int(np.ceil(ramp_s * fs))) if ramp_s > 0 else 0
-    win, dwin, ddwin = _smoothstep(np.arange(m) / fs, ramp_s) if m else (np.zeros(0),) * 3
+    win, dwin, ddwin = smoothstep(np.arange(m) / fs, ramp_s) if m else (np.zeros(0),) * 3
     head = None
     if m:
         q_re, q_im, v_re, v_im = _head_terms(n_fft, i0, i1, m, w)
@@ -128,7 +128,7 @@ def _plan(n: int, fs: float, lo: float, hi: float, ramp_s: float) -> _Plan:
 @lru_cache(maxsize=4)
 def _motion_matrix(n: int, fs: float, lo: float, hi: float, ramp_s: float) -> np.ndarray:
     """(2L x 2m): a row's in-band (Re, Im) -> the first ``m`` samples of q and of v."""
-    pl = _plan(n, fs, lo, hi, ramp_s)
+    pl = synthesis_plan(n, fs, lo, hi, ramp_s)
     q_re, q_im, v_re, v_im = _head_terms(pl.n_fft, pl.i0, pl.i1, pl.m, pl.w)
     out = np.vstack([np.hstack([q_re, v_re]), np.hstack([q_im, v_im])])
     out.flags.writeable = False
@@ -276,7 +276,7 @@ def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPE
     B = len(seeds)
     rms = np.broadcast_to(np.asarray(rms_ms2, dtype=float), (B,))
     key = (n, float(fs), lo, hi, float(ramp_s))
-    pl = _plan(*key)
+    pl = synthesis_plan(*key)
     motion = _motion_matrix(*key) if with_motion and pl.m else None
     if out is None:
         out = np.empty((B, n))
@@ -307,11 +307,11 @@ def white_noise_batch(rms_ms2, duration_s: float, fs: float, seeds, band_hz=PAPE
     if threads <= 1:
         synthesise(-1)
     else:
-        _in_threads(synthesise, [(1,)] * threads)
+        run_in_threads(synthesise, [(1,)] * threads)
     return (out, v, q) if with_motion else out
 
 
-def _in_threads(fn, arg_lists) -> None:
+def run_in_threads(fn, arg_lists) -> None:
     """``fn(*args)`` for each of ``arg_lists``, each in its own thread (started per
     call: a process forked later has none to lose); the first error is raised."""
     errors: list[BaseException] = []
@@ -332,7 +332,7 @@ def _in_threads(fn, arg_lists) -> None:
         raise errors[0]
 
 
-def _band_phasors(seeds, L: int) -> np.ndarray:
+def band_phasors(seeds, L: int) -> np.ndarray:
     """``exp(2j pi default_rng(seed).random(L))`` per seed (B x L), in numba
     (:mod:`seat_env.pcg64`, no GIL); a None seed draws fresh entropy, as NumPy's."""
     words, counts = entropy_words([np.random.SeedSequence().entropy if s is None else s for s in seeds])
@@ -347,7 +347,7 @@ def _synthesise(pl: _Plan, motion_matrix, n: int, seeds, rms: np.ndarray, a_out:
     with ``motion_matrix``, :func:`_motion_matrix`), on the zeroed ``spec_buffer``
     (handed back zeroed) and ``fft_workers`` FFT threads."""
     B = len(seeds)
-    band_a = _band_phasors(seeds, pl.i1 - pl.i0)
+    band_a = band_phasors(seeds, pl.i1 - pl.i0)
     spec = spec_buffer[:B]  # zero outside the band
     motion = v_out is not None
     try:

@@ -90,11 +90,11 @@ def test_the_fade_in_is_the_product_of_the_window_and_the_displacement():
     against the raw signals' own inverse FFTs (not the cached matrices)."""
     from scipy import fft as sp_fft
 
-    from seat_env.excitation import _plan, _smoothstep
+    from seat_env.excitation import synthesis_plan, smoothstep
 
     fs, dur, seed = 1000.0, 8.0, 9
     ex = white_noise(1.0, dur, fs, seed=seed)
-    pl = _plan(int(dur * fs), fs, 0.5, 10.0, 1.0)
+    pl = synthesis_plan(int(dur * fs), fs, 0.5, 10.0, 1.0)
     phases = np.random.default_rng(seed).random(pl.i1 - pl.i0)
     band = np.exp(2j * np.pi * phases)
     raw = []
@@ -103,7 +103,7 @@ def test_the_fade_in_is_the_product_of_the_window_and_the_displacement():
         spec[pl.i0:pl.i1] = band * factor
         raw.append(sp_fft.irfft(spec, pl.n_fft)[:ex.a_base.size])
     a_raw, v_raw, q_raw = raw
-    w, dw, ddw = _smoothstep(np.arange(pl.m) / fs, 1.0)
+    w, dw, ddw = smoothstep(np.arange(pl.m) / fs, 1.0)
     faded = np.concatenate([w * a_raw[:pl.m] + 2 * dw * v_raw[:pl.m] + ddw * q_raw[:pl.m], a_raw[pl.m:]])
     scale = ex.a_base[-1] / faded[-1]
     np.testing.assert_allclose(ex.a_base, scale * faded, rtol=0, atol=1e-12 * np.abs(ex.a_base).max())
@@ -114,26 +114,26 @@ def test_the_phases_are_those_of_default_rng():
     """The synthesis draws its random phases with numba's copy of NumPy's seeding
     and PCG64 stream: exactly ``exp(2j pi default_rng(seed).random(L))``, for seeds
     of one, two and more 32-bit words; other seeds go through NumPy itself."""
-    from seat_env.excitation import _band_phasors, _plan
+    from seat_env.excitation import band_phasors, synthesis_plan
     from seat_env.pcg64 import entropy_words
 
-    pl = _plan(12000, 1000.0, 0.5, 10.0, 1.0)
+    pl = synthesis_plan(12000, 1000.0, 0.5, 10.0, 1.0)
     L = pl.i1 - pl.i0
     seeds = [0, 7, 2**32 - 1, 2**32, 2**40 + 3, 2**63 - 2, 2**64 + 5, 3**90, np.int64(11), np.uint64(2**63 + 1)]
     seeds += [int(s) for s in np.random.default_rng(1).integers(0, 2**63 - 1, 40)]
     expected = np.array([np.exp(2j * np.pi * np.random.default_rng(s).random(L)) for s in seeds])
     assert entropy_words(seeds) is not None
-    assert np.array_equal(_band_phasors(seeds, L), expected)
+    assert np.array_equal(band_phasors(seeds, L), expected)
     for other in (None, -1, 2.5, True):
         assert entropy_words([3, other]) is None
-    assert np.all(np.abs(np.abs(_band_phasors([None], L)) - 1.0) < 1e-15)  # fresh entropy, through NumPy
+    assert np.all(np.abs(np.abs(band_phasors([None], L)) - 1.0) < 1e-15)  # fresh entropy, through NumPy
     for bad in (-1, 2.5, True, "7"):
         with pytest.raises(InputError, match="seed must be a whole number"):
             white_noise(1.0, 5.0, 1000.0, seed=bad)
 
 
 def test_an_error_in_a_synthesis_thread_reaches_the_caller():
-    from seat_env.excitation import _in_threads
+    from seat_env.excitation import run_in_threads
 
     done = []
 
@@ -143,5 +143,5 @@ def test_an_error_in_a_synthesis_thread_reaches_the_caller():
         done.append(k)
 
     with pytest.raises(InputError, match="block 1 failed"):
-        _in_threads(work, [(0,), (1,), (2,)])
+        run_in_threads(work, [(0,), (1,), (2,)])
     assert sorted(done) == [0, 2]

@@ -416,15 +416,15 @@ def test_search_space_and_scheduler_are_tunes_own():
     from ray import tune
     from ray.tune.schedulers import ASHAScheduler
 
-    from seat_env.sweep.driver import _scheduler, _space
+    from seat_env.sweep.driver import tune_scheduler, search_space
 
     spec = {"first_seed": 3, "trials": 2, "total_timesteps": 9000, "eval_every": 1000,
             "space": {"hyper.learning_rate": {"loguniform": [1e-4, 1e-3]}, "env.stop_penalty": {"grid": [0.5, 1]}},
             "scheduler": {"asha": {"grace_steps": 2000, "reduction_factor": 2}}}
-    space = _space(spec, tune)
+    space = search_space(spec, tune)
     assert space["seed"] == tune.grid_search([3, 4])
     assert space["set"]["env.stop_penalty"] == tune.grid_search([0.5, 1])
     assert isinstance(space["set"]["hyper.learning_rate"], tune.search.sample.Float)
-    sch = _scheduler(spec)
+    sch = tune_scheduler(spec)
     assert isinstance(sch, ASHAScheduler) and sch._max_t == 9000 and sch._time_attr == "timesteps"
-    assert _scheduler({**spec, "scheduler": None}) is None
+    assert tune_scheduler({**spec, "scheduler": None}) is None

@@ -50,7 +50,9 @@ def require_ray() -> None:
         raise InputError(MISSING_RAY) from None
 
 
-def _space(spec: dict, tune) -> dict[str, Any]:
+def search_space(spec: dict, tune) -> dict[str, Any]:
+    """Ray Tune's ``param_space`` of a validated sweep ``spec``: the seeds as a grid, and
+    each ``space`` entry as the Tune distribution it names."""
     def dist(entry):
         kind, args = next(iter(entry.items()))
         return {"grid": lambda: tune.grid_search(list(args)), "choice": lambda: tune.choice(list(args)),
@@ -61,7 +63,8 @@ def _space(spec: dict, tune) -> dict[str, Any]:
     return {"seed": tune.grid_search(seeds), "set": {k: dist(e) for k, e in spec["space"].items()}}
 
 
-def _scheduler(spec: dict):
+def tune_scheduler(spec: dict):
+    """The ASHA scheduler of ``spec["scheduler"]`` (None: every trial runs its budget)."""
     if not spec["scheduler"]:
         return None
     from ray.tune.schedulers import ASHAScheduler
@@ -169,9 +172,9 @@ def _tune(out_dir: Path, spec: dict, front: dict, resume: bool, progress: bool, 
         tuner = tune.Tuner.restore(path, trainable=trainable, resume_unfinished=True, resume_errored=True)
     else:
         tuner = tune.Tuner(
-            trainable, param_space=_space(spec, tune),
+            trainable, param_space=search_space(spec, tune),
             tune_config=tune.TuneConfig(metric=spec["metric"], mode="max", num_samples=spec["samples"],
-                                        scheduler=_scheduler(spec), reuse_actors=False,
+                                        scheduler=tune_scheduler(spec), reuse_actors=False,
                                         search_alg=BasicVariantGenerator(constant_grid_search=True,
                                                                          random_state=spec["first_seed"])),
             run_config=tune.RunConfig(name=EXPERIMENT, storage_path=str(out_dir), verbose=1 if tables else 0,

@@ -15,7 +15,7 @@ from ..progress import Progress
 
 
 def planned_trials(spec: dict) -> int:
-    """Trials of the sweep: seeds x grid points x samples (``driver._space``'s grid)."""
+    """Trials of the sweep: seeds x grid points x samples (``driver.search_space``'s grid)."""
     grid = math.prod(len(e["grid"]) for e in spec["space"].values() if "grid" in e)
     return int(spec["trials"]) * grid * int(spec["samples"])
 
