@@ -3,10 +3,14 @@ see (README "Measured runs", thresholds below).
 
 - a **dead channel**: ``a_base``, ``a_seat`` or ``x_rel`` constant (peak to peak
   below :data:`DEAD_PTP`) -- an error;
-- the **kinematic identity** ``a_seat - a_base = d^2 x_rel / dt^2`` (both sides
-  band-passed to :data:`KIN_BAND_HZ`): relative residual above
-  :data:`KIN_ERROR` is an error (swapped columns, accelerations in g, a sign),
-  above :data:`KIN_WARN` a warning;
+- the **kinematic identity** ``a_seat - a_base = d^2 x_rel / dt^2``, judged
+  against the record's own noise (:func:`seat_env.kinematics.check`): broken
+  beyond :data:`KIN_WARN_FACTOR` times the statistic's limit, a warning (a
+  fault of the measurement chain, which ``seat-env diagnose`` fits and
+  reports); a gross mix-up besides (a misfit of :data:`KIN_ERROR` of the
+  signal or more, with the pattern of swapped columns, accelerations in g, a
+  sign or a stroke not in m: the least-squares gain of ``a_seat - a_base`` on
+  ``x_rel''`` in :data:`KIN_BAND_HZ`), an error;
 - **accelerations that look like g**: besides the identity's gain of ~1/9.81, a
   mean of ``a_base`` or ``a_seat`` within :data:`GRAVITY_BAND` m/s^2 of 9.81 (a
   tilted or vertical axis) -- a warning;
@@ -30,8 +34,11 @@ import numpy as np
 DEAD_PTP = {"a_base": 1e-4, "a_seat": 1e-4, "x_rel": 1e-7}
 #: Band in which the kinematic identity is compared, Hz (inside the stand's 0.5-10 Hz).
 KIN_BAND_HZ = (1.0, 8.0)
-#: Relative residual ||(a_seat - a_base) - x_rel''|| / ||a_seat - a_base|| in that band.
-KIN_ERROR, KIN_WARN = 0.5, 0.25
+#: Misfit |K - 1| (median over bands) of a gross mix-up, and the factor over the identity
+#: statistic's limit (false-alarm rate kinematics.ALPHA for one band set) beyond which a run is
+#: flagged: a single run's noise estimate has few degrees of freedom, so the warning is kept for
+#: what no noise explains (a 1.5 % gain error of a 60 s run at 1 m/s^2 and above).
+KIN_ERROR, KIN_WARN_FACTOR = 0.5, 2.0
 #: Band-passed RMS of a_seat - a_base below which the identity is not judged, m/s^2.
 KIN_MIN_RMS = 0.01
 G = 9.81
@@ -98,21 +105,33 @@ def kinematic_gain(run, fs: float) -> tuple[float, float, float]:
 
 
 def _kinematics(run, fs: float) -> list[Problem]:
-    gain, resid, rms = kinematic_gain(run, fs)
-    if rms < KIN_MIN_RMS or resid <= KIN_WARN:
+    from . import kinematics
+
+    gain, _resid, rms = kinematic_gain(run, fs)
+    if rms < KIN_MIN_RMS:
         return []
-    if gain < -0.5:
-        hint = "are a_seat and a_base swapped, or x_rel of the opposite sign?"
-    elif 0.5 / G < gain < 2.0 / G:
-        hint = "are the accelerations in g? (multiply by 9.81 for m/s^2)"
-    elif gain > 2.0:
-        hint = "is x_rel in m?"
-    else:
-        hint = "do the columns come from one stand and one test?"
+    chk = kinematics.check(run.a_seat, run.a_base, run.x_rel, fs)
+    if not chk.statistic > KIN_WARN_FACTOR * chk.limit:
+        return []
+    gross = None
+    if chk.deviation > KIN_ERROR:
+        if gain < -0.5:
+            gross = "are a_seat and a_base swapped, or x_rel of the opposite sign?"
+        elif 0.5 / G < gain < 2.0 / G:
+            gross = "are the accelerations in g? (multiply by 9.81 for m/s^2)"
+        elif gain > 2.0:
+            gross = "is x_rel in m?"
+    mag, ph = np.nanmedian(chk.band_mag_db), np.nanmedian(chk.band_phase_deg)
     text = (f"columns 'a_seat', 'a_base', 'x_rel' break the kinematic identity a_seat - a_base = "
-            f"d2x_rel/dt2: at {KIN_BAND_HZ[0]:g}-{KIN_BAND_HZ[1]:g} Hz a_seat - a_base = {gain:.3g} x "
-            f"d2x_rel/dt2, residual {100 * resid:.0f} % ({hint})")
-    return [Problem(resid > KIN_ERROR, text)]
+            f"d2x_rel/dt2 beyond their noise (gap {chk.gap_db:.2f} dB against a noise floor of "
+            f"{chk.floor_db:.2f} dB over 0.5-10 Hz; a_seat against a_base + d2x_rel/dt2: {mag:+.2f} dB, "
+            f"{ph:+.1f} deg; at {KIN_BAND_HZ[0]:g}-{KIN_BAND_HZ[1]:g} Hz a_seat - a_base = {gain:.3g} x "
+            f"d2x_rel/dt2)")
+    if gross is not None:
+        return [Problem(True, f"{text} ({gross})")]
+    return [Problem(False, f"{text}: a fault of the measurement chain (a sensitivity, a time skew, AC coupling "
+                           "or a filter on one channel), which `seat-env diagnose` fits and reports; if none "
+                           "explains it, do the columns come from one stand and one test?")]
 
 
 def _gravity(run) -> list[Problem]:
