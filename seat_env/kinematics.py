@@ -204,48 +204,94 @@ def _rms(v: np.ndarray) -> float:
     return float(np.sqrt(np.mean(v[ok] ** 2))) if ok.any() else float("nan")
 
 
-def check(a_seat: np.ndarray, a_base: np.ndarray, x_rel: np.ndarray, fs: float,
-          chain: SensorChain = IDEAL) -> IdentityCheck:
-    """The identity of a record through ``chain`` (ideal: as recorded), against its noise."""
+@dataclass
+class Spectra:
+    """One record's Welch segment spectra of the base and of the identity's three terms
+    through a chain (:func:`identity_sides`), with the weights of the second difference."""
+
+    fs: float
+    f: np.ndarray
+    B: np.ndarray                 # (segments, bins) recorded base
+    T_s: np.ndarray               # H_b H_x a_seat
+    T_b: np.ndarray               # H_s H_x a_base
+    T_x: np.ndarray               # H_s H_b x_rel''
+    bands: list                   # per band: indices of its excited bins
+    w_seat: np.ndarray
+    w_base: np.ndarray
+    w_unsure: np.ndarray
+
+    @property
+    def n_segments(self) -> int:
+        return int(self.B.shape[0])
+
+
+def spectra(a_seat: np.ndarray, a_base: np.ndarray, x_rel: np.ndarray, fs: float,
+            chain: SensorChain = IDEAL, xdd: np.ndarray | None = None) -> Spectra:
+    """The segment spectra :func:`compare` needs (``xdd``: ``x_rel''`` if already taken)."""
     from scipy.signal import get_window
 
     a_base = np.asarray(a_base, dtype=float)
-    terms = identity_sides(a_seat, a_base, second_derivative(x_rel, fs), fs, chain)
+    xdd = second_derivative(x_rel, fs) if xdd is None else xdd
+    terms = identity_sides(a_seat, a_base, xdd, fs, chain)
     nper, starts = segment_plan(a_base.size, fs)
     window = get_window("hann", nper)
     df = fs / nper
     nf = min(int(math.floor(EDGES[-1, 1] / df)) + 2, nper // 2 + 1)
     f = np.arange(nf) * df
-    w_seat, w_base, w_unsure = difference_weights(f, fs)
     B = _segments(a_base, starts, nper, window, nf)
     T_s, T_b, T_x = (_segments(v, starts, nper, window, nf) for v in terms)
-    L, R = w_seat * T_s, w_base * T_b + T_x
     sbb = np.mean(np.abs(B) ** 2, axis=0)
     inband = (f >= BAND_HZ[0]) & (f <= BAND_HZ[1])
     ref = float(np.median(sbb[inband])) if inband.any() else float(np.max(sbb))
     excited = sbb >= EXCITED_FRACTION * max(ref, _EPS)
     bands = [np.nonzero((f >= lo) & (f < hi) & excited)[0] for lo, hi in EDGES]
-    cl, cr = np.conj(B) * L, np.conj(B) * R
-    ratio = np.full(CENTRES.size, np.nan + 0j)
-    pe = np.zeros(nf)
-    for j, b in enumerate(bands):
+    return Spectra(float(fs), f, B, T_s, T_b, T_x, bands, *difference_weights(f, fs))
+
+
+def compare(sp: Spectra, responses: tuple | None = None, weights: np.ndarray | None = None) -> IdentityCheck:
+    """The identity statistic of a record's spectra. ``responses``: complex factors (at
+    ``sp.f``) applied to the three terms, a chain taken in the frequency domain (what the
+    window leaks is ignored); ``weights``: per-segment multiplicities (a bootstrap draw)."""
+    T_s, T_b, T_x = sp.T_s, sp.T_b, sp.T_x
+    if responses is not None:
+        T_s, T_b, T_x = T_s * responses[0], T_b * responses[1], T_x * responses[2]
+    w = np.ones(sp.n_segments) if weights is None else np.asarray(weights, dtype=float)
+    L, R = sp.w_seat * T_s, sp.w_base * T_b + T_x
+    Bw = np.conj(sp.B) * w[:, None]
+    cl, cr = Bw * L, Bw * R
+    n_seg = float(np.sum(w))
+    nb = CENTRES.size
+    ratio = np.full(nb, np.nan + 0j)
+    excited = np.zeros(sp.f.size, bool)
+    pe = np.zeros(sp.f.size)
+    for j, b in enumerate(sp.bands):
         if b.size:
             br = cr[:, b].sum()
             ratio[j] = cl[:, b].sum() / (br if abs(br) > _EPS else _EPS)
             # the band's constant took one complex degree of freedom of its n_eff independent ones
-            n_eff = b.size * starts.size / _bin_factor(b.size)
-            pe[b] = np.mean(np.abs(L[:, b] - ratio[j] * R[:, b]) ** 2, axis=0) / max(1.0 - 1.0 / n_eff, 0.25)
+            n_eff = b.size * n_seg / _bin_factor(b.size)
+            e2 = np.abs(L[:, b] - ratio[j] * R[:, b]) ** 2
+            pe[b] = (w @ e2) / max(n_seg, 1.0) / max(1.0 - 1.0 / max(n_eff, 1.0), 0.25)
+            excited[b] = True
     pe = _smooth(pe, excited)
-    z = np.full(CENTRES.size, np.nan + 0j)
-    sd = np.full(CENTRES.size, np.nan)
-    for j, b in enumerate(bands):
+    z = np.full(nb, np.nan + 0j)
+    sd = np.full(nb, np.nan)
+    model = MODEL_REL * (2.0 * math.pi * 10.0 / sp.fs) ** 2
+    for j, b in enumerate(sp.bands):
         if b.size:
             br = cr[:, b].sum()
+            br = br if abs(br) > _EPS else _EPS
             z[j] = np.log(max(abs(ratio[j]), _EPS)) + 1j * np.angle(ratio[j])
-            unsure = abs(np.sum(np.conj(B[:, b]) * w_unsure[b] * T_b[:, b]) / (br if abs(br) > _EPS else _EPS))
-            model = MODEL_REL * (2.0 * math.pi * 10.0 / fs) ** 2
-            sd[j] = math.sqrt(_noise_sd(B[:, b], pe[b], br) ** 2 + unsure ** 2 + model ** 2)
-    return IdentityCheck(z, sd, int(starts.size))
+            unsure = abs(np.sum(Bw[:, b] * sp.w_unsure[b] * T_b[:, b]) / br)
+            noise = _noise_sd(sp.B[:, b], pe[b], br, w)
+            sd[j] = math.sqrt(noise ** 2 + unsure ** 2 + model ** 2)
+    return IdentityCheck(z, sd, int(round(n_seg)))
+
+
+def check(a_seat: np.ndarray, a_base: np.ndarray, x_rel: np.ndarray, fs: float,
+          chain: SensorChain = IDEAL) -> IdentityCheck:
+    """The identity of a record through ``chain`` (ideal: as recorded), against its noise."""
+    return compare(spectra(a_seat, a_base, x_rel, fs, chain))
 
 
 def _smooth(pe: np.ndarray, ok: np.ndarray) -> np.ndarray:
@@ -267,9 +313,10 @@ def _bin_factor(nb: int) -> float:
     return 1.0 + sum(2.0 * r * r * max(nb - d, 0) / nb for d, r in enumerate(_RHO_BIN, start=1))
 
 
-def _noise_sd(B: np.ndarray, pe: np.ndarray, br: complex) -> float:
-    """SD of ``ln K`` of a band from the per-bin noise power ``pe`` the identity leaves."""
-    var = float(np.sum(np.abs(B) ** 2 * pe[None, :]))
+def _noise_sd(B: np.ndarray, pe: np.ndarray, br: complex, w: np.ndarray) -> float:
+    """SD of ``ln K`` of a band from the per-bin noise power ``pe`` the identity leaves
+    (segments weighted by ``w``)."""
+    var = float(np.sum((w ** 2)[:, None] * np.abs(B) ** 2 * pe[None, :]))
     ns, nb = B.shape
     c_bin = _bin_factor(nb)
     c_seg = 1.0 + 2.0 * _RHO_SEG ** 2 * (ns - 1) / ns

@@ -138,13 +138,22 @@ class ChannelChain:
         return out
 
     def filter_response(self, f: np.ndarray, fs: float) -> np.ndarray:
-        """Complex response of the filters alone (no gain, no skew) at ``f`` Hz."""
-        from scipy.signal import sosfreqz
-
+        """Complex response of the filters alone (no gain, no skew) at ``f`` Hz: the
+        Butterworth prototypes at the bilinear transform's warped frequency, which is what
+        :meth:`filter_sos` gives (``scipy.signal.butter`` pre-warps the corner)."""
         f = np.asarray(f, dtype=float)
         H = np.ones(f.shape, dtype=complex)
-        for sos in self.filter_sos(fs):
-            H = H * sosfreqz(sos, worN=f, fs=fs)[1]
+        if self.highpass_hz is not None:
+            _check_corner("highpass_hz", self.highpass_hz, fs)
+            jw = 1j * _warped(f, fs) / _warped(self.highpass_hz, fs)
+            H = H * jw / (jw + 1.0)
+        if self.lowpass_hz is not None:
+            _check_corner("lowpass_hz", self.lowpass_hz, fs)
+            jw = 1j * _warped(f, fs) / _warped(self.lowpass_hz, fs)
+            n = self.lowpass_order
+            for k in range(n):
+                p = np.exp(1j * np.pi * (2 * k + n + 1) / (2 * n))
+                H = H * (-p) / (jw - p)
         return H
 
     def response(self, f: np.ndarray, fs: float) -> np.ndarray:
@@ -211,6 +220,11 @@ def dynamics_response(f: np.ndarray, fs: float, *chains: ChannelChain) -> np.nda
     for c in chains:
         H = H * c.response(f, fs)
     return H
+
+
+def _warped(f, fs: float):
+    """The analog frequency the bilinear transform maps ``f`` Hz to (up to a common factor)."""
+    return np.tan(np.pi * np.asarray(f, dtype=float) / fs)
 
 
 def _check_corner(key: str, fc: float, fs: float) -> None:
