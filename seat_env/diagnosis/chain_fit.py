@@ -65,6 +65,9 @@ MAX_TERMS = 4
 POOL = 3
 #: Share of the identity statistic's excess over 1 a kept term must remove.
 EXCESS_SHARE = 0.5
+#: Cost difference (sum of squared standardised band errors) within which two timing forms of
+#: a channel are alike: the skew, the simplest, is then kept.
+COST_TIE = 4.0
 LEVEL = 0.90
 N_BOOT = 200
 BOOT_SEED = 20170378
@@ -357,9 +360,26 @@ def select(runs: Sequence[ChainRun], terms: Sequence[Term] | None = None) -> Sel
             r.sd = r.check(best.chain).sd
         current = refine(best, runs)
         chk = identity(runs, current.chain)
-    sel = Selection(current, steps, before, chk)
+    current = _prefer_skew(runs, current)
+    sel = Selection(current, steps, before, identity(runs, current.chain))
     sel.alternatives = timing_alternatives(runs, current)
     return sel
+
+
+def _prefer_skew(runs: Sequence[ChainRun], fit: ChainFit) -> ChainFit:
+    """A kept low-pass that a skew fits as well (within :data:`COST_TIE`) becomes the skew."""
+    for i, t in enumerate(fit.model):
+        if t.kind != "lowpass":
+            continue
+        a = Term(t.channel, "skew")
+        if not allowed(fit.model[:i] + fit.model[i + 1:], a):
+            continue
+        model = fit.model[:i] + (a,) + fit.model[i + 1:]
+        starts = [list(fit.values[:i]) + [v] + list(fit.values[i + 1:]) for v in _starts_for(a, _fs(runs))]
+        alt = refine(fit_terms(model, runs, starts, max_nfev=30, exact=False), runs)
+        if alt.cost <= fit.cost + COST_TIE:
+            fit = alt
+    return fit
 
 
 def timing_alternatives(runs: Sequence[ChainRun], fit: ChainFit) -> dict:

@@ -19,9 +19,11 @@ from typing import Sequence
 
 from ..errors import InputError
 
-DESCRIPTION = ("Where do the model and the measured runs disagree, what explains the whole gap (missing effects, "
-               "wrong nominal values, or several at once), and how much better does the model get on held-out "
-               "runs? RUNS_DIR is a folder of measured runs (NAME.csv + NAME.json) or a table (CSV/YAML) of rows "
+DESCRIPTION = ("Where do the model and the measured runs disagree, what explains the whole gap (a fault of the "
+               "measurement chain, missing effects, wrong nominal values, or several at once), and how much better "
+               "does the model get on held-out runs? The measurement chain (per channel a gain, a time skew, AC "
+               "coupling, a low-pass) is fitted first, from the kinematic identity alone, and the plant is compared "
+               "through it. RUNS_DIR is a folder of measured runs (NAME.csv + NAME.json) or a table (CSV/YAML) of rows "
                "load_kg, controller, rms_ms2, tfe, s_tx_mm. Effects: human_body, control_delay, stiction, "
                "free_play, mount_compliance; calibration keys: x_stop, k_stop, k_spring, f_coulomb, c_friction, "
                "m_frame. --export-plant writes the corrected plant file that every --plant option accepts.")
@@ -36,6 +38,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="OUT", help="write the diagnosis (schema seat-env/diagnosis/2)")
     p.add_argument("--export-plant", metavar="OUT.yaml",
                    help="write the corrected plant (nominal + accepted effects and recalibrated values)")
+    p.add_argument("--export-sensors", metavar="OUT.yaml",
+                   help="write the fitted measurement chain (per channel: gain, skew, AC coupling, low-pass)")
+    p.add_argument("--sensors", metavar="FILE",
+                   help="compare the model through this measurement chain (a sensors file); no chain is fitted")
     p.add_argument("--report", metavar="DIR", help="write report.md and figures into DIR")
     p.add_argument("--self-holdout", choices=("split", "loro"), default="split",
                    help="without --holdout: a stratified split (default) or leave-one-run-out")
@@ -66,12 +72,15 @@ def cmd_diagnose(a: argparse.Namespace) -> int:
                            budget=fit.QUICK if getattr(a, "quick", False) else None,
                            self_holdout=getattr(a, "self_holdout", "split"), effects=effects,
                            calibrations=calibrations, export_plant=getattr(a, "export_plant", None),
-                           max_components=getattr(a, "max_components", 3))
+                           max_components=getattr(a, "max_components", 3), sensors=getattr(a, "sensors", None),
+                           export_sensors=getattr(a, "export_sensors", None))
     print(format_result(result))
     if getattr(a, "json", None):
         print(f"wrote {a.json}")
     if getattr(a, "export_plant", None):
         print(f"wrote {a.export_plant}")
+    if getattr(a, "export_sensors", None):
+        print(f"wrote {a.export_sensors}")
     if getattr(a, "report", None):
         print(f"wrote {a.report}/report.md")
     return 0
@@ -94,6 +103,10 @@ def format_result(result: dict) -> str:
              f"held out: {result['holdout_method']}"]
     for i, c in enumerate(v["components"], 1):
         pars = ", ".join(f"{k}={val:.4g}" for k, val in c["params"].items())
+        if c["kind"] == "sensor":
+            lines.append(f"  {i}. {'sensor':<11} {c['name']}  held-out gap {c['holdout_gap_db']:.3f} dB  {pars}")
+            lines.append(f"     {c['advice']}")
+            continue
         lines.append(f"  {i}. {c['kind']:<11} {c['name']}{'' if c['form'] in ('template', 'value') else '/' + c['form']}"
                      f"  held-out gap {c['holdout_gap_db']:.3f} dB  {pars}")
     lines += ["", f"{'candidate':<18} {'kind':<11} {'fit gap dB':>10} {'held-out dB':>11}  parameters"]

@@ -11,8 +11,12 @@ Spec ``diagnosis.md``. One pipeline for both kinds of input:
    effects and calibration keys), then compound models refitted together;
 4. **verdict** (:mod:`.verdict`, words in :mod:`.words`);
 5. **outputs**: ``--json`` (schema ``seat-env/diagnosis/2``), ``--report``
-   (:mod:`.report`) and ``--export-plant`` (:mod:`.export`), written only
-   after everything succeeded.
+   (:mod:`.report`), ``--export-plant`` and ``--export-sensors``
+   (:mod:`.export`), written only after everything succeeded.
+
+For measured runs the measurement chain comes first (:mod:`.sensors`): fitted
+from the kinematic identity alone (or read from ``--sensors``), judged on the
+held-out runs, and the plant is compared through it.
 """
 
 from __future__ import annotations
@@ -60,19 +64,30 @@ def run_diagnosis(runs_dir_or_table, plant: str | PlantParams = "paper", holdout
                   report_dir=None, progress: bool = True, *, workers: int | None = None,
                   budget: fitmod.Budget | None = None, self_holdout: str = "split",
                   effects: Sequence[str] | None = None, calibrations: Sequence[str] | None = None,
-                  export_plant=None, max_components: int = MAX_COMPONENTS) -> dict[str, Any]:
+                  export_plant=None, max_components: int = MAX_COMPONENTS, sensors=None,
+                  export_sensors=None) -> dict[str, Any]:
     """Diagnose the gap between the model ``plant`` and measured runs (a folder)
     or summary-level criteria (a CSV/YAML table). ``effects`` and
     ``calibrations`` limit the candidates (default: all; ``[]`` for none of a
     kind); ``max_components`` caps the compound model (1: single candidates
     only). Returns the JSON document (schema ``seat-env/diagnosis/2``);
     writes it to ``json_out``, a report to ``report_dir`` and the corrected
-    plant to ``export_plant`` when given, only after everything succeeded."""
+    plant to ``export_plant`` when given, only after everything succeeded. ``sensors``: a
+    sensors file the model is compared through (no chain is fitted then); ``export_sensors``:
+    where to write the measurement chain the diagnosis fitted (measured runs only)."""
     t_start = time.perf_counter()
     check_target(json_out, "--json")
     check_target(report_dir, "--report", folder=True)
     check_target(export_plant, "--export-plant")
+    check_target(export_sensors, "--export-sensors")
     kind = source_kind(runs_dir_or_table)
+    if kind == "table" and (sensors is not None or export_sensors is not None):
+        raise InputError(f"{runs_dir_or_table}: --sensors and --export-sensors need measured runs (a table of "
+                         "criteria holds no channels)")
+    if sensors is not None:
+        from ..sensor_chain import read_sensors
+
+        read_sensors(sensors)                   # refused now, before any work
     if holdout is not None:
         hk = source_kind(holdout, "--holdout")
         if hk != kind:
@@ -98,25 +113,33 @@ def run_diagnosis(runs_dir_or_table, plant: str | PlantParams = "paper", holdout
         from . import runs_study
 
         doc, plots, found = runs_study.diagnose(runs_dir_or_table, nominal, holdout, singles, progress, workers,
-                                                budget or fitmod.STANDARD, self_holdout, max_components)
+                                                budget or fitmod.STANDARD, self_holdout, max_components, sensors)
         inp = {"kind": "runs", "runs_dir": str(runs_dir_or_table), "runs": len(doc["gap"]["runs"]),
                "holdout_runs": len(doc["holdout"])}
     inp.update({"holdout": None if holdout is None else str(holdout),
-                "plant": plant if isinstance(plant, str) else "<PlantParams>"})
+                "plant": plant if isinstance(plant, str) else "<PlantParams>",
+                "sensors": None if sensors is None else str(sensors)})
     result = {"schema": SCHEMA, **doc, "input": inp}
     if export_plant is not None:
         result["verdict"]["plant_file"] = str(export_plant)
+    if export_sensors is not None:
+        result["verdict"]["sensors_file"] = str(export_sensors)
     result["line"] = headline(result)
     result["timing"]["total_s"] = round(time.perf_counter() - t_start, 2)
-    write_outputs(result, plots, json_out, report_dir, export_plant, found)
+    write_outputs(result, plots, json_out, report_dir, export_plant, found, export_sensors)
     return result
 
 
-def write_outputs(result: dict, plots: dict, json_out, report_dir, export_plant=None, found=None) -> None:
+def write_outputs(result: dict, plots: dict, json_out, report_dir, export_plant=None, found=None,
+                  export_sensors=None) -> None:
     if export_plant is not None:
         from . import export
 
         export.write_plant(export_plant, result, found)
+    if export_sensors is not None:
+        from . import export
+
+        export.write_sensors(export_sensors, result, found)
     if report_dir is not None:
         from . import report
 

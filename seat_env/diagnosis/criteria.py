@@ -158,6 +158,26 @@ def model(p: CritPlan, a_seat: np.ndarray, x_rel: np.ndarray, with_floor: bool =
     return ModelCriteria(vals, err, floor)
 
 
+def model_blocks(p: CritPlan, a_seat: np.ndarray, x_rel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A model's per-block sums on the run's blocks: weighted seat energy, stroke max and min."""
+    ws2 = _blocks(metrics.wd_filter(a_seat, p.fs)[p.n0:] ** 2, p.edges, np.sum)
+    xl = _lowpass(x_rel, p.fs)[p.n0:]
+    return ws2, _blocks(xl, p.edges, np.max), _blocks(xl, p.edges, np.min)
+
+
+def weighted_err_db(p: CritPlan, blocks: tuple, w: np.ndarray) -> np.ndarray:
+    """dB errors of [TFE, s_tx] of a model's ``blocks`` against the measurement, the blocks
+    taken with multiplicities ``w`` (a bootstrap draw): TFE from the weighted energy sums,
+    s_tx over the blocks drawn."""
+    ws2, xmax, xmin = blocks
+    keep = w > 0
+
+    def vals(s2, hi, lo):
+        tfe = math.sqrt(float(w @ s2) / max(float(w @ p.wb2), 1e-300))
+        return np.array([tfe, 1e3 * (float(np.max(hi[keep])) - float(np.min(lo[keep])))])
+    return DB * np.log(np.maximum(vals(ws2, xmax, xmin), 1e-300) / np.maximum(vals(p.ws2, p.xmax, p.xmin), 1e-300))
+
+
 def run_gap(err_db: np.ndarray) -> float:
     """One run's criteria gap: RMS over the two criteria's dB errors."""
     e = np.asarray(err_db, dtype=float)

@@ -42,6 +42,7 @@ from . import criteria
 from ..params import PlantParams
 from ..plant import kernel as K
 from ..runs import MeasuredRun
+from ..sensor_chain import IDEAL, SensorChain
 from ..simulate import substeps
 
 #: Welch segment length, s (0.1 Hz resolution: the 0.5 Hz band holds a bin).
@@ -87,8 +88,17 @@ class RunData:
     excited: np.ndarray         # (nf,) bins where the stand excites
     Ym: np.ndarray              # (K, nf) measured seat segment spectra
     Tm: np.ndarray              # (nf,) measured transmissibility
+    Xm: np.ndarray              # (K, nf) measured stroke segment spectra
     crit: criteria.CritPlan | None = None   # blocks and measured sums of TFE and s_tx
     meta: dict = field(default_factory=dict)
+    #: the stand's measurement chain the model is compared through (:func:`with_chain`)
+    chain: SensorChain = IDEAL
+    #: the model's base input: the true base behind the recorded one (None: as recorded)
+    base_true: np.ndarray | None = None
+
+    @property
+    def base_input(self) -> np.ndarray:
+        return self.a_base if self.base_true is None else self.base_true
 
     @property
     def n(self) -> int:
@@ -105,6 +115,9 @@ class RunData:
     # -- spectra ------------------------------------------------------------
     def seat_fft(self, a_seat: np.ndarray) -> np.ndarray:
         return _segment_fft(a_seat, self.starts, self.nperseg, self.window, self.f.size)
+
+    def stroke_fft(self, x_rel: np.ndarray) -> np.ndarray:
+        return _segment_fft(x_rel, self.starts, self.nperseg, self.window, self.f.size)
 
     def transmissibility(self, Y: np.ndarray) -> np.ndarray:
         Sxy = np.mean(np.conj(self.Xb) * Y, axis=0)
@@ -166,10 +179,30 @@ def prepare_arrays(name: str, fs: float, load_kg: float, controller: str, a_base
                  u=np.ascontiguousarray(u, dtype=float), a_seat=np.asarray(a_seat, dtype=float),
                  x_rel=np.asarray(x_rel, dtype=float), seg_s=nper / fs, nperseg=nper, starts=starts,
                  window=window, f=f, Xb=Xb, Sbb=Sbb, band_bins=band_bins, excited=excited, Ym=Ym,
-                 Tm=np.zeros(nf), crit=criteria.plan(a_base, a_seat, x_rel, fs),
+                 Tm=np.zeros(nf), Xm=_segment_fft(x_rel, starts, nper, window, nf),
+                 crit=criteria.plan(a_base, a_seat, x_rel, fs),
                  meta=dict(meta or {}))
     rd.Tm = rd.transmissibility(Ym)
     return rd
+
+
+def with_chain(rd: RunData, chain: SensorChain) -> RunData:
+    """``rd`` compared through ``chain``: the model is driven by the true base behind the
+    recorded one and its outputs pass through the seat and stroke channels' chains before
+    they meet the recorded signals (a shallow copy; the recorded spectra are shared)."""
+    from dataclasses import replace
+
+    base = None if chain.a_base.is_ideal else np.ascontiguousarray(chain.base_input(rd.a_base, rd.fs))
+    return replace(rd, chain=chain, base_true=base)
+
+
+def recorded(rd: RunData, rec: np.ndarray) -> np.ndarray:
+    """A model trajectory as the stand's chain records it (the a_seat and x columns)."""
+    if rd.chain.a_seat.is_ideal and rd.chain.x_rel.is_ideal:
+        return rec
+    out = np.array(rec, copy=True)
+    out[:, K.R_A_SEAT], out[:, K.R_X] = rd.chain.record_outputs(rec[:, K.R_A_SEAT], rec[:, K.R_X], rd.fs)
+    return out
 
 
 # ------------------------------------------------------------------ band statistics
@@ -235,8 +268,8 @@ def replay_records(plist: Sequence[PlantParams], rds: Sequence[RunData]) -> list
             P = K.pack(params, rd.load_kg)
             S = K.new_state(P, 1.0 / rd.fs)
             rec = np.empty((rd.n, K.NR))
-            K.integrate(S, P, rd.a_base, rd.u, 1.0 / rd.fs, substeps(rd.fs), rec)
-            out.append(rec)
+            K.integrate(S, P, rd.base_input, rd.u, 1.0 / rd.fs, substeps(rd.fs), rec)
+            out.append(recorded(rd, rec))
         return out
     out: list = [None] * len(rds)
     groups: dict[float, list[int]] = {}
@@ -248,7 +281,7 @@ def replay_records(plist: Sequence[PlantParams], rds: Sequence[RunData]) -> list
         A = np.zeros((len(idx), n))
         U = np.zeros((len(idx), n))
         for r, i in enumerate(idx):
-            A[r, :rds[i].n] = rds[i].a_base
+            A[r, :rds[i].n] = rds[i].base_input
             U[r, :rds[i].n] = rds[i].u
             if rds[i].n < n:                       # past the run's end: hold the last command
                 U[r, rds[i].n:] = rds[i].u[-1]
@@ -257,7 +290,7 @@ def replay_records(plist: Sequence[PlantParams], rds: Sequence[RunData]) -> list
         rec = np.empty((len(idx), n, K.NR))
         K.integrate_batch(S, P, A, U, Ts, substeps(rds[idx[0]].fs), rec)
         for r, i in enumerate(idx):
-            out[i] = rec[r, :rds[i].n]
+            out[i] = recorded(rds[i], rec[r, :rds[i].n])
     return out
 
 
@@ -297,7 +330,7 @@ def band_floor(rd: RunData, Y_model: np.ndarray) -> np.ndarray:
 
 @dataclass
 class Comparison:
-    """A model against a set of runs: per-run band gaps, floors, criteria."""
+    """A model against a set of runs: per-run band gaps, floors, criteria, phase."""
 
     names: list
     band_abs: np.ndarray        # (runs, bands) mean |dB|
@@ -309,6 +342,13 @@ class Comparison:
     T_model: list               # per run: transmissibility on rd.f
     crit_err: np.ndarray        # (runs, 2) dB errors of TFE and s_tx
     crit_floor: np.ndarray      # (runs, 2) their noise floor
+    #: (runs, bands) phase evidence (:mod:`.phase`): T's phase error and x_rel/a_base's error
+    #: in dB-equivalents with their floors, and T's mean signed phase error in degrees
+    phase_abs: np.ndarray | None = None
+    phase_floor: np.ndarray | None = None
+    phase_deg: np.ndarray | None = None
+    xb_abs: np.ndarray | None = None
+    xb_floor: np.ndarray | None = None
 
     @property
     def gap(self) -> float:
@@ -325,17 +365,47 @@ class Comparison:
     def floor(self) -> float:
         return float(np.nanmean(self.run_floor)) if self.run_floor.size else float("nan")
 
+    @property
+    def phase_gap(self) -> float:
+        """Mean over runs of the RMS over bands of T's phase error, dB-equivalent."""
+        return _mean_rms(self.phase_abs)
+
+    @property
+    def phase_floor_db(self) -> float:
+        return _mean_rms(self.phase_floor)
+
+    @property
+    def xb_gap(self) -> float:
+        return _mean_rms(self.xb_abs)
+
+    @property
+    def xb_floor_db(self) -> float:
+        return _mean_rms(self.xb_floor)
+
     def subset(self, idx: Sequence[int]) -> "Comparison":
         idx = list(idx)
+
+        def pick(a):
+            return None if a is None else a[idx]
         return Comparison([self.names[i] for i in idx], self.band_abs[idx], self.band_signed[idx],
                           self.band_floor[idx], self.run_gap[idx], self.run_floor[idx],
                           [self.criteria[i] for i in idx], [self.T_model[i] for i in idx],
-                          self.crit_err[idx], self.crit_floor[idx])
+                          self.crit_err[idx], self.crit_floor[idx], pick(self.phase_abs), pick(self.phase_floor),
+                          pick(self.phase_deg), pick(self.xb_abs), pick(self.xb_floor))
+
+
+def _mean_rms(a: np.ndarray | None) -> float:
+    if a is None or not np.size(a):
+        return float("nan")
+    return float(np.nanmean([rms_bands(row) for row in a]))
 
 
 def compare(rds: Sequence[RunData], recs: Sequence[np.ndarray], with_criteria: bool = True) -> Comparison:
-    """Gap, floor and criteria of the model trajectories ``recs`` (kernel.R_* columns)."""
+    """Gap, floor, criteria and phase of the model trajectories ``recs`` (kernel.R_* columns)."""
+    from . import phase
+
     ba, bs, bf, rg, rf, cr, tm, ce, cf = [], [], [], [], [], [], [], [], []
+    ph = {k: [] for k in ("t_abs", "t_floor", "t_deg", "x_abs", "x_floor")}
     for rd, rec in zip(rds, recs):
         a = rec[:, K.R_A_SEAT]
         Y = rd.seat_fft(a)
@@ -349,14 +419,20 @@ def compare(rds: Sequence[RunData], recs: Sequence[np.ndarray], with_criteria: b
         rg.append(rms_bands(b_abs))
         rf.append(rms_bands(fl))
         tm.append(T)
+        pr = phase.run_phase(rd, Y, rd.stroke_fft(rec[:, K.R_X]))
+        for k in ph:
+            ph[k].append(pr[k])
         mc = criteria.model(rd.crit, a, rec[:, K.R_X], with_floor=with_criteria)
         cr.append({"tfe": float(mc.values[0]), "s_tx_mm": float(mc.values[1])})
         ce.append(mc.err_db)
         cf.append(mc.floor_db)
     n = len(rds)
-    return Comparison([rd.name for rd in rds], np.array(ba).reshape(n, NB),
-                      np.array(bs).reshape(n, NB), np.array(bf).reshape(n, NB),
-                      np.array(rg), np.array(rf), cr, tm, np.array(ce).reshape(n, 2), np.array(cf).reshape(n, 2))
+
+    def arr(v):
+        return np.array(v).reshape(n, NB)
+    return Comparison([rd.name for rd in rds], arr(ba), arr(bs), arr(bf), np.array(rg), np.array(rf), cr, tm,
+                      np.array(ce).reshape(n, 2), np.array(cf).reshape(n, 2), arr(ph["t_abs"]), arr(ph["t_floor"]),
+                      arr(ph["t_deg"]), arr(ph["x_abs"]), arr(ph["x_floor"]))
 
 
 def measured_criteria(rd: RunData) -> dict:

@@ -20,8 +20,9 @@ from ..errors import InputError, RunFormatError
 from ..memory import DIAGNOSE_BYTES_PER_SAMPLE, check_memory
 from ..runs import check_disjoint
 from ..params import PlantParams
+from ..sensor_chain import IDEAL
 from . import fit as fitmod
-from . import criteria, gap, noise
+from . import criteria, gap, noise, phase
 from .search import Score, Thresholds, threshold
 
 
@@ -71,49 +72,57 @@ def self_split(rds: Sequence[gap.RunData]) -> tuple[list[int], list[int], str]:
     return fit_idx, hold, desc
 
 
+def fold_plan(rds: list, hrds: list | None, self_holdout: str) -> tuple[list, str, list, bool]:
+    """``(folds, method, fit_idx, has_final)``: each fold's fit runs and held-out runs
+    (``None``: the ``--holdout`` runs), how the hold-out was made, the runs any fit sees,
+    and whether a last fit on all runs follows the folds (leave-one-run-out)."""
+    if hrds is not None:
+        return [(list(range(len(rds))), None)], "holdout folder", list(range(len(rds))), False
+    if self_holdout == "loro":
+        if len(rds) < 2:
+            raise InputError("only one run: leave-one-run-out needs at least two")
+        folds = [([j for j in range(len(rds)) if j != i], [i]) for i in range(len(rds))]
+        return (folds, "leave-one-run-out over RUNS_DIR (reported parameters: a fit on all runs)",
+                list(range(len(rds))), True)
+    fit_idx, hold_idx, method = self_split(rds)
+    return [(fit_idx, hold_idx)], method, fit_idx, False
+
+
 class RunsStudy:
     kind = "runs"
 
     def __init__(self, nominal: PlantParams, rds: list, hrds: list | None, self_holdout: str,
-                 criteria_weight: float = 1.0):
+                 criteria_weight: float = 1.0, chains: Sequence | None = None):
         self.nominal, self.rds, self.hrds = nominal, rds, hrds
-        if hrds is not None:
-            self.folds = [(list(range(len(rds))), None)]
-            self.method = "holdout folder"
-            self.fit_idx = list(range(len(rds)))
-            self.has_final = False
-        elif self_holdout == "loro":
-            if len(rds) < 2:
-                raise InputError("only one run: leave-one-run-out needs at least two")
-            self.folds = [([j for j in range(len(rds)) if j != i], [i]) for i in range(len(rds))]
-            self.method = "leave-one-run-out over RUNS_DIR (reported parameters: a fit on all runs)"
-            self.fit_idx = list(range(len(rds)))
-            self.has_final = True
-        else:
-            fit_idx, hold_idx, self.method = self_split(rds)
-            self.folds = [(fit_idx, hold_idx)]
-            self.fit_idx = fit_idx
-            self.has_final = False
-        probs = [fitmod.RunsProblem([rds[i] for i in fi], criteria_weight) for fi, _ in self.folds]
+        self.folds, self.method, self.fit_idx, self.has_final = fold_plan(rds, hrds, self_holdout)
+        n_prob = len(self.folds) + int(self.has_final)
+        self.chains = list(chains) if chains is not None else [IDEAL] * n_prob
+        probs = [fitmod.RunsProblem([gap.with_chain(rds[i], self.chains[k]) for i in fi], criteria_weight)
+                 for k, (fi, _) in enumerate(self.folds)]
         if self.has_final:
-            probs.append(fitmod.RunsProblem(rds, criteria_weight))
+            probs.append(fitmod.RunsProblem([gap.with_chain(rd, self.chains[-1]) for rd in rds], criteria_weight))
         self.problems = probs
-        if hrds is not None:
-            self.held = list(hrds)
-            self.held_fold = [0] * len(hrds)
-        else:
-            self.held = [rds[i] for _, hi in self.folds for i in hi]
-            self.held_fold = [k for k, (_, hi) in enumerate(self.folds) for _ in hi]
+        self.held_fold = ([0] * len(hrds) if hrds is not None
+                          else [k for k, (_, hi) in enumerate(self.folds) for _ in hi])
+        self.held = self.held_through(self.chains)
         self.meas = np.array([[c["tfe"], c["s_tx_mm"]] for c in map(gap.measured_criteria, self.held)])
 
-    def evaluate(self, fold_params: Sequence[PlantParams]) -> Score:
+    def held_through(self, chains: Sequence) -> list:
+        """The held-out runs, each through the chain of its fold (``chains`` per problem)."""
+        raw = list(self.hrds) if self.hrds is not None else [self.rds[i] for _, hi in self.folds for i in hi]
+        return [gap.with_chain(rd, chains[k]) for rd, k in zip(raw, self.held_fold)]
+
+    def evaluate(self, fold_params: Sequence[PlantParams], held: list | None = None) -> Score:
+        """The model on the held-out runs (``held``: other copies of them, e.g. through
+        another chain)."""
+        held = self.held if held is None else held
         plist = [fold_params[k] for k in self.held_fold]
-        recs = gap.replay_records(plist, self.held)
-        comp = gap.compare(self.held, recs)
+        recs = gap.replay_records(plist, held)
+        comp = gap.compare(held, recs)
         vals = np.array([[c["tfe"], c["s_tx_mm"]] for c in comp.criteria])
         with np.errstate(all="ignore"):
             rel = vals / self.meas - 1.0
-        return Score(comp.gap, comp.crit_gap, comp.crit_err, rel, (comp, recs))
+        return Score(comp.gap, comp.crit_gap, comp.crit_err, rel, (comp, recs), phase=comp.phase_gap)
 
     def thresholds(self, scores: Sequence[Score]) -> Thresholds:
         comps = [s.detail[0] for s in scores]
@@ -121,22 +130,18 @@ class RunsStudy:
         with np.errstate(all="ignore"):
             cf = np.nanmin(np.array([c.crit_floor for c in comps]), axis=0)
         crit_floor = float(np.nanmean(np.sqrt(np.nanmean(cf ** 2, axis=1)))) if cf.size else float("nan")
-        return Thresholds(band_floor, crit_floor, threshold(band_floor), threshold(crit_floor))
+        with np.errstate(all="ignore"):
+            pf = np.nanmin(np.array([c.phase_floor for c in comps]), axis=0)
+        _, phase_floor = noise.aggregate_floor(pf)
+        return Thresholds(band_floor, crit_floor, threshold(band_floor), threshold(crit_floor),
+                          phase_floor, threshold(phase_floor))
 
 
 # ------------------------------------------------------------------ the diagnosis of measured runs
 
-def diagnose(runs_dir, nominal: PlantParams, holdout, singles, progress: bool, workers, budget: fitmod.Budget,
-             self_holdout: str, max_components: int) -> tuple[dict, dict, "object"]:
-    """Read, locate, search, judge: the result document (without the input block),
-    the report's plot data and the search result."""
-    import time
-
-    from . import search as searchmod
-    from . import verdict as verdictmod
-    from .words import crit, r, rl
-
-    t0 = time.perf_counter()
+def read_inputs(runs_dir, holdout, workers) -> tuple[list, list | None]:
+    """The runs and held-out runs as data, refused past the memory budget before anything
+    else is allocated (the chain fit, the replays and the workers scale with the samples)."""
     runs = read_runs(runs_dir, "RUNS_DIR")
     hold_runs = read_runs(holdout, "--holdout") if holdout is not None else None
     if hold_runs is not None:
@@ -146,30 +151,106 @@ def diagnose(runs_dir, nominal: PlantParams, holdout, singles, progress: bool, w
     check_memory(n_samples * DIAGNOSE_BYTES_PER_SAMPLE * processes,
                  f"diagnose: {len(runs) + len(hold_runs or [])} runs, {n_samples} samples, {processes} processes",
                  "diagnose fewer or shorter runs, or give --workers 1")
+    return runs, hold_runs
+
+
+def sensor_stage(rds: list, hrds: list | None, self_holdout: str, sensors_file=None):
+    """The measurement chain the plant is compared through: a ``--sensors`` file, or fitted."""
+    from . import sensors
+
+    folds, _, _, has_final = fold_plan(rds, hrds, self_holdout)
+    if sensors_file is not None:
+        from ..sensor_chain import read_sensors
+
+        return sensors.given_stage(read_sensors(sensors_file), sensors_file, rds, hrds, folds, has_final)
+    return sensors.fit_stage(rds, hrds, folds, has_final)
+
+
+def sensor_verdict(study: "RunsStudy", stage, res, verdict: dict) -> None:
+    """Put the accepted sensor components in front of the verdict's components, each with the
+    held-out gap of the nominal plant through the chain so far, and judge the gap from the
+    record as it is (the chain not applied)."""
+    from . import sensors
+    from . import verdict as verdictmod
+    from .words import r
+
+    comps = sensors.component_docs(stage)
+    if not comps:
+        return
+    n_held = len(study.problems) - int(study.has_final)
+    nominal = [study.nominal] * n_held
+    raw = study.evaluate(nominal, held=study.held_through([IDEAL] * len(stage.chains)))
+    for u, c in enumerate(comps, start=1):
+        held = study.held_through([sensors.restrict(ch, stage.accepted[:u]) for ch in stage.chains])
+        sc = res.nominal if u == len(comps) else study.evaluate(nominal, held=held)
+        c["holdout_gap_db"], c["holdout_criteria_gap_db"] = r(sc.band), r(sc.crit)
+    verdictmod.merge_sensors(verdict, comps, raw, res)
+
+
+def plant_intervals(study: "RunsStudy", res, verdict: dict) -> None:
+    """90 % intervals of the accepted plant components' parameters by a one-step bootstrap over
+    segments and blocks of the fit runs (:mod:`.intervals`)."""
+    from . import intervals
+    from .words import sig
+
+    best = res.best
+    if best is None:
+        return
+    iv = intervals.plant_intervals(study.problems[-1], best.model, best.final["params"], study.nominal)
+    for c in verdict["components"]:
+        if c["kind"] in ("effect", "calibration"):
+            c["params_interval"] = {k: [sig(x, 5) for x in iv[k]["interval"]] for k in c["params"] if k in iv}
+            c["params_sd_bootstrap"] = {k: sig(iv[k]["sd"], 4) for k in c["params"] if k in iv}
+            c["interval_method"] = "one-step bootstrap over segments and blocks of the fit runs"
+
+
+def diagnose(runs_dir, nominal: PlantParams, holdout, singles, progress: bool, workers, budget: fitmod.Budget,
+             self_holdout: str, max_components: int, sensors_file=None) -> tuple[dict, dict, "object"]:
+    """Read, fit the measurement chain, locate, search, judge: the result document (without
+    the input block), the report's plot data and the search result."""
+    import time
+
+    from . import search as searchmod
+    from . import verdict as verdictmod
+
+    t0 = time.perf_counter()
+    runs, hold_runs = read_inputs(runs_dir, holdout, workers)
     rds = [gap.prepare(run) for run in runs]
     hrds = [gap.prepare(run) for run in hold_runs] if hold_runs is not None else None
-    study = RunsStudy(nominal, rds, hrds, self_holdout)
+    stage = sensor_stage(rds, hrds, self_holdout, sensors_file)
+    study = RunsStudy(nominal, rds, hrds, self_holdout, chains=stage.chains)
     if hold_runs is not None:
         study.method = f"holdout folder: {holdout}"
     t_read = time.perf_counter()
-
-    t_fit0 = time.perf_counter()
     res = searchmod.search(study, singles, budget, workers, progress, max_components=max_components)
-    t_fit = time.perf_counter() - t_fit0
+    t_fit = time.perf_counter() - t_read
     verdict = verdictmod.build(res, "runs")
-    th = res.thresholds
+    plant_intervals(study, res, verdict)
+    sensor_verdict(study, stage, res, verdict)
+    result, plots, final_params = _document(study, stage, res, verdict, budget, workers)
+    verdictmod.add_command_delay(verdict, result["command"])
+    result["timing"] = {"read_s": round(t_read - t0, 2), "fit_s": round(t_fit, 2),
+                        "diagnosis_s": round(time.perf_counter() - t0, 2)}
+    return result, plots, (res, study, final_params, stage)
 
-    # ---- the nominal and the final model on every RUNS_DIR run (where, per-run tables, plots)
+
+def _document(study: "RunsStudy", stage, res, verdict: dict, budget, workers) -> tuple[dict, dict, PlantParams]:
+    """The result document of a search on measured runs, its plot data and the final plant."""
+    from .words import crit, r, rl
+
+    rds, nominal, th = study.rds, study.nominal, res.thresholds
+    chained = [gap.with_chain(rd, stage.reported) for rd in rds]
+    # ---- the nominal (as recorded) and the final model (through the chain) on every RUNS_DIR run
     nom_recs = gap.replay_records([nominal] * len(rds), rds)
     nom_all = gap.compare(rds, nom_recs)
     best = res.best
     final_params = best.params(nominal, len(study.problems) - 1) if best is not None else nominal
-    fin_all = gap.compare(rds, gap.replay_records([final_params] * len(rds), rds), with_criteria=False)
+    fin_all = gap.compare(chained, gap.replay_records([final_params] * len(rds), chained), with_criteria=False)
     all_floor_bands = noise.floor_matrix([nom_all, fin_all])
     all_floor_runs, all_floor = noise.aggregate_floor(all_floor_bands)
 
     where_doc, prof, prof_floor = _where(rds, nom_all, nom_recs, all_floor_bands, all_floor_runs, all_floor)
-    cands = _candidates(res, study, rds, nominal)
+    cands = _candidates(res, study, chained, nominal)
     steps = [[{"model": f.label, "holdout_gap_db": r(f.score.band), "holdout_criteria_gap_db": r(f.score.crit),
                "passed": bool(ok)} for f, ok in step] for step in res.steps]
 
@@ -188,7 +269,10 @@ def diagnose(runs_dir, nominal: PlantParams, holdout, singles, progress: bool, w
                         "rms_ms2": r(rd.rms_base), "fit": i in study.fit_idx, "gap_db": r(nom_all.run_gap[i]),
                         "floor_db": r(all_floor_runs[i]), "measured": crit(m), "nominal": crit(c),
                         "tfe_err": r(c["tfe"] / m["tfe"] - 1.0), "s_tx_err": r(c["s_tx_mm"] / m["s_tx_mm"] - 1.0)})
-    hold_floor_bands = noise.floor_matrix([s.detail[0] for s in [res.nominal] + [f.score for f in res.singles]])
+    hold_comps = [s.detail[0] for s in [res.nominal] + [f.score for f in res.singles]]
+    hold_floor_bands = noise.floor_matrix(hold_comps)
+    with np.errstate(all="ignore"):
+        hold_phase_floor = np.nanmin(np.array([c.phase_floor for c in hold_comps]), axis=0)
     result = {
         "where": where_doc,
         "candidates": cands,
@@ -227,13 +311,38 @@ def diagnose(runs_dir, nominal: PlantParams, holdout, singles, progress: bool, w
                           "Latin hypercube otherwise), then least_squares (trf, bounded) from the best distinct "
                           "starts, on band and criteria residuals",
                 "workers": fitmod.default_workers() if workers is None else int(workers)},
-        "timing": {"read_s": r(t_read - t0, 2), "fit_s": r(t_fit, 2), "diagnosis_s": r(time.perf_counter() - t0, 2)},
+        "sensors": stage.doc,
+        "phase": _phase_doc(nom_hold, aug_hold, hold_phase_floor, th),
+        "command": phase.command_evidence(chained, study.held),
     }
     plots = {"kind": "runs", "held": study.held,
              "held_T": {"nominal": nom_hold.T_model, "augmented": aug_hold.T_model},
              "held_recs": {"nominal": res.nominal.detail[1], "augmented": fin_score.detail[1]},
              "best": result["augmented_effect"]}
-    return result, plots, (res, study, final_params)
+    return result, plots, final_params
+
+
+def _phase_doc(nom: "gap.Comparison", aug: "gap.Comparison", floor: np.ndarray, th) -> dict:
+    """Phase evidence on the held-out runs (:mod:`.phase`): per band and as a gap beside the
+    magnitude gap, for the nominal (through the chain) and the final model."""
+    from .words import r, rl
+
+    def mean(a):
+        with np.errstate(all="ignore"):
+            return rl(np.nanmean(a, axis=0))
+    return {"definition": "per bin the phase of S_b,model / S_b,measured (T) and the complex log ratio for x_rel "
+                          "(x_rel / a_base), mean |.| over each band's excited bins in dB-equivalents (8.69 dB per "
+                          "radian), RMS over bands, mean over runs; floors: delete-one-segment jackknife, expected "
+                          "|error|, smallest over the models tried",
+            "centres_hz": list(gap.NOMINAL),
+            "transmissibility": {"nominal_gap_db": r(nom.phase_gap), "final_gap_db": r(aug.phase_gap),
+                                 "noise_floor_db": r(th.phase_floor), "threshold_db": r(th.phase),
+                                 "nominal_deg": mean(nom.phase_deg), "final_deg": mean(aug.phase_deg),
+                                 "nominal_bands_db": mean(nom.phase_abs), "final_bands_db": mean(aug.phase_abs),
+                                 "floor_bands_db": mean(floor)},
+            "x_rel_over_a_base": {"nominal_gap_db": r(nom.xb_gap), "final_gap_db": r(aug.xb_gap),
+                                  "noise_floor_db": r(nom.xb_floor_db), "nominal_bands_db": mean(nom.xb_abs),
+                                  "final_bands_db": mean(aug.xb_abs)}}
 
 
 def _where(rds, nom_all, nom_recs, all_floor_bands, all_floor_runs, all_floor):

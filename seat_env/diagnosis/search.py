@@ -8,12 +8,12 @@ Shared by measured runs (:mod:`.runs_study`) and criteria tables
    in its template form, each calibration key) is fitted alone and scored on
    the held-out data. The noise floors and thresholds come from these fits
    (smallest over the models tried) and stay fixed for every later step.
-2. **Acceptance** (:func:`passes`): a model replaces the current one if its
-   held-out band gap falls by more than the band threshold while its held-out
-   criteria gap does not rise by more than the criteria threshold, or the
-   other way round (tables have only the criteria gap). Among the models that
-   pass, the lowest combined held-out score ``sqrt(band^2 + criteria^2)``
-   wins.
+2. **Acceptance** (:func:`passes`): a model replaces the current one if one
+   of its held-out gaps (the band gap, the criteria gap, the phase gap of the
+   transmissibility) falls by more than its threshold while none rises by more
+   than its threshold (tables have only the criteria gap). Among the models
+   that pass, the lowest combined held-out score ``sqrt(band^2 + criteria^2 +
+   phase^2)`` wins.
 3. **Forms.** When an effect is accepted and the held-out gap is still above
    the noise, its other natural forms (:attr:`Effect.forms`) are fitted in its
    place, all parameters together, and a form is kept if it passes against
@@ -24,8 +24,16 @@ Shared by measured runs (:mod:`.runs_study`) and criteria tables
    the current model held at its optimum: what it adds to what is already
    explained); the :data:`POOL` whose screened fit cost is lowest are added
    in turn, all parameters of the model refitted together from the screened
-   optimum, and the best that passes against the current model is kept.
-   Nothing passes: stop.
+   optimum, the :data:`RESTARTS` most promising also from a fresh start
+   design over all their parameters (:func:`_restart`: a first component fitted
+   alone may have absorbed the second), and the best that passes against the
+   current model is kept. Nothing passes: stop.
+5. **Backward step** (:func:`_backward`): with three components, each earlier
+   one is dropped in turn and the rest refitted; a component the model no
+   longer needs (the model with it does not pass against the model without)
+   is dropped.
+6. Throughout, a calibration is not accepted ahead of an effect that passes
+   too unless it also passes against that effect (:func:`_best_passing`).
 """
 
 from __future__ import annotations
@@ -55,10 +63,13 @@ class Score:
     err_db: np.ndarray              # (items, 2) dB errors of TFE and s_tx
     rel: np.ndarray                 # (items, 2) relative errors model / measured - 1
     detail: Any = None              # the study's own record (comparisons, predictions)
+    phase: float | None = None      # held-out phase gap of T, dB-equivalent (None for tables)
 
     @property
     def combined(self) -> float:
-        return self.crit if self.band is None else float(math.hypot(self.band, self.crit))
+        if self.band is None:
+            return self.crit
+        return float(math.sqrt(self.band ** 2 + self.crit ** 2 + (self.phase or 0.0) ** 2))
 
 
 @dataclass(frozen=True)
@@ -67,10 +78,13 @@ class Thresholds:
     crit_floor: float
     band: float | None
     crit: float
+    phase_floor: float | None = None
+    phase: float | None = None
 
     def at_noise(self, s: Score) -> bool:
         band_ok = s.band is None or s.band - self.band_floor <= self.band
-        return band_ok and s.crit - self.crit_floor <= self.crit
+        phase_ok = s.phase is None or self.phase is None or s.phase - self.phase_floor <= self.phase
+        return band_ok and phase_ok and s.crit - self.crit_floor <= self.crit
 
 
 class Study(Protocol):
@@ -92,11 +106,15 @@ def threshold(floor: float | None) -> float | None:
 
 
 def passes(prev: Score, new: Score, th: Thresholds) -> bool:
+    """``new`` lowers one held-out gap (band, criteria or phase) by more than its threshold and
+    raises none by more than its threshold."""
     dc = prev.crit - new.crit
     if new.band is None:
         return dc > th.crit
-    db = prev.band - new.band
-    return (db > th.band and dc > -th.crit) or (dc > th.crit and db > -th.band)
+    falls = [(prev.band - new.band, th.band), (dc, th.crit)]
+    if new.phase is not None and prev.phase is not None and th.phase is not None:
+        falls.append((prev.phase - new.phase, th.phase))
+    return any(d > t for d, t in falls) and all(d > -t for d, t in falls)
 
 
 @dataclass
@@ -198,8 +216,20 @@ def joint_budget(budget: fitmod.Budget) -> fitmod.Budget:
 
 
 def _best_passing(prev: Score, cands: Sequence[Fitted], th: Thresholds) -> Fitted | None:
+    """The best model that passes against ``prev``; a calibration is not taken ahead of an
+    effect that passes too unless it also passes against that effect (a refitted nominal value
+    can mimic a missing effect; the effect is the physical explanation)."""
     ok = [f for f in cands if passes(prev, f.score, th)]
-    return min(ok, key=lambda f: (f.score.combined, f.label)) if ok else None
+    if not ok:
+        return None
+    best = min(ok, key=lambda f: (f.score.combined, f.label))
+    if best.model[-1].kind == "calibration":
+        effects = [f for f in ok if f.model[-1].kind == "effect"]
+        if effects:
+            e = min(effects, key=lambda f: (f.score.combined, f.label))
+            if not passes(e.score, best.score, th):
+                return e
+    return best
 
 
 def search(study: Study, singles: Sequence[Candidate], budget: fitmod.Budget, workers=None,
@@ -223,13 +253,46 @@ def search(study: Study, singles: Sequence[Candidate], budget: fitmod.Budget, wo
         screened = _screen(study, current, rest, budget, workers, progress, bar)
         pool = sorted(screened, key=lambda f: (f.cost, f.label))[:POOL]
         tried = _fit_joint(study, [f.model for f in pool], pool, jb, workers, progress, bar)
+        tried = _restart(study, tried, budget, workers, progress, bar)
         res.steps.append([(f, passes(current.score, f.score, th)) for f in tried])
         nxt = _best_passing(current.score, tried, th)
         if nxt is None:
             break
         current = _refine_forms(study, nxt, current.score, th, budget, workers, progress, bar, res)
+        current = _backward(study, current, th, budget, workers, progress, bar, res)
         res.accepted.append(current)
     return res
+
+
+#: Compound models refitted from a fresh joint start design as well (the most promising by fit cost).
+RESTARTS = 2
+
+
+def _restart(study: Study, tried: list[Fitted], budget: fitmod.Budget, workers, progress: bool, bar) -> list[Fitted]:
+    """The :data:`RESTARTS` most promising compound models refitted from a start design over
+    all their parameters (not only from the current optimum): a first component fitted alone
+    may have absorbed the second and sit in the wrong basin. Each keeps the better fit."""
+    best = sorted(tried, key=lambda f: (f.cost, f.label))[:RESTARTS]
+    again = _fit_joint(study, [f.model for f in best], None, joint_budget(budget), workers, progress, bar)
+    out = []
+    for f in tried:
+        alt = next((a for a, b in zip(again, best) if b is f), None)
+        out.append(alt if alt is not None and alt.cost < f.cost else f)
+    return out
+
+
+def _backward(study: Study, current: Fitted, th: Thresholds, budget, workers, progress: bool, bar,
+              res: SearchResult) -> Fitted:
+    """After a compound step, each earlier component dropped in turn and the rest refitted: a
+    component the later ones made redundant (the current model does not pass against the model
+    without it) is dropped."""
+    if len(current.model) < 3:
+        return current
+    drops = [tuple(c for j, c in enumerate(current.model) if j != i) for i in range(len(current.model) - 1)]
+    tried = _fit_joint(study, drops, current, joint_budget(budget), workers, progress, bar)
+    res.steps.append([(f, not passes(f.score, current.score, th)) for f in tried])
+    keep = [f for f in tried if not passes(f.score, current.score, th)]
+    return min(keep, key=lambda f: (f.score.combined, f.label)) if keep else current
 
 
 def _refine_forms(study, fitted: Fitted, prev: Score, th: Thresholds, budget, workers, progress, bar,

@@ -85,6 +85,58 @@ def describe(kind: str, name: str, params: dict, form: str = "template", nominal
     return f"{name} ({', '.join(f'{k}={v:.3g}' for k, v in p.items())})"
 
 
+SENSOR_NAMES = {"a_seat": "the seat accelerometer (a_seat)", "a_base": "the base accelerometer (a_base)",
+                "x_rel": "the displacement transducer (x_rel)"}
+
+
+def group_delay_ms(lowpass_hz: float, order: int, fs: float = 1.0e4) -> float:
+    """Low-frequency group delay of a Butterworth low-pass, ms (what it looks like in band)."""
+    from ..sensor_chain import ChannelChain
+
+    f = np.array([0.5, 1.0])
+    ph = np.unwrap(np.angle(ChannelChain(lowpass_hz=lowpass_hz, lowpass_order=order).filter_response(f, fs)))
+    return float(-(ph[1] - ph[0]) / (2 * np.pi * (f[1] - f[0])) * 1e3)
+
+
+def sensor_faults(chain) -> list[str]:
+    """What a channel's chain does, in words, one item per term."""
+    out = []
+    if chain.gain != 1.0:
+        out.append(f"reads {abs(100 * (chain.gain - 1.0)):.1f} % {'low' if chain.gain < 1.0 else 'high'}")
+    if chain.skew_s != 0.0:
+        out.append(f"{'lags' if chain.skew_s > 0 else 'leads'} the other channels by {abs(1e3 * chain.skew_s):.1f} ms")
+    if chain.highpass_hz is not None:
+        out.append(f"is AC-coupled (a first-order high-pass at {chain.highpass_hz:.3g} Hz)")
+    if chain.lowpass_hz is not None:
+        out.append(f"passes a low-pass filter (order {chain.lowpass_order} at {chain.lowpass_hz:.3g} Hz, "
+                   f"{group_delay_ms(chain.lowpass_hz, chain.lowpass_order):.1f} ms of delay in the band)")
+    return out
+
+
+def sensor_advice(channel: str, chain, alternatives: dict | None = None) -> str:
+    """One line for a stand engineer: what the channel does and what to check."""
+    from .chain_fit import COST_TIE
+
+    checks = []
+    if chain.gain != 1.0:
+        checks.append("its sensitivity (the calibration factor entered in the DAQ)")
+    if chain.skew_s != 0.0 or chain.lowpass_hz is not None:
+        checks.append("the DAQ's channel synchronisation and the channel's anti-alias or conditioning filter")
+    if chain.highpass_hz is not None:
+        checks.append("the coupling of the channel (DC coupling, or a sensor whose corner lies below 0.05 Hz)")
+    txt = f"{SENSOR_NAMES.get(channel, channel)} {' and '.join(sensor_faults(chain))}"
+    alike = [k for k, v in (alternatives or {}).items() if v.get("cost_above", 1e9) <= COST_TIE]
+    if alike:
+        names = []
+        for k in alike:
+            kind = k.split(".", 1)[1]
+            v = alternatives[k]["value"]
+            names.append(f"a skew of {1e3 * v:.1f} ms" if kind == "skew" else
+                         f"a low-pass of order {kind[-1]} at {v:.3g} Hz")
+        txt += f" ({' or '.join(names)} fits as well in the band)"
+    return txt + (f": check {'; and '.join(checks)}" if checks else "")
+
+
 def _fmt_value(key: str, v: float) -> str:
     return f"+-{1e3 * v:.1f} mm" if key == "x_stop" else f"{v:.3g}"
 
@@ -92,6 +144,10 @@ def _fmt_value(key: str, v: float) -> str:
 def components_words(components: list, nominal: PlantParams | None = None) -> str:
     parts = []
     for c in components:
+        if c["kind"] == "sensor":
+            what = (c.get("advice") or c["name"]).split(": check")[0]
+            parts.append(f"{what} (a fault of the measurement chain, not of the seat)")
+            continue
         d = describe(c["kind"], c["name"], c["params"], c.get("form", "template"), nominal)
         parts.append(d if c["kind"] == "effect" else f"a calibration error: {d}")
     if len(parts) <= 1:
@@ -114,6 +170,31 @@ def ctrl_words(ctrl: str, unit: str = "runs") -> str:
         ctrl, "under all controllers")
 
 
+def _sensor_line(result: dict, sensors: list) -> str:
+    """The sensor part of the headline: the chain's faults, the identity they repair, and what
+    is left for the plant."""
+    v = result["verdict"]
+    ident = result.get("sensors", {}).get("identity", {})
+    before, after = ident.get("holdout_as_recorded", {}), ident.get("holdout_through_chain", {})
+    words = components_words(sensors)
+    txt = (f"{words}: on held-out runs the kinematic identity's gap falls from {before.get('gap_db', float('nan')):.2f} "
+           f"to {after.get('gap_db', float('nan')):.2f} dB (noise floor {after.get('floor_db', float('nan')):.2f} dB)")
+    plant = [c for c in v["components"] if c["kind"] != "sensor"]
+    g_s, floor = v["sensors_gap_after_db"], v["noise_floor_db"]
+    if plant:
+        share = 1.0 - v["gap_after_db"] / g_s if g_s else 0.0
+        txt += (f"; through the fitted chain, {components_words(plant)} explain{'s' if len(plant) == 1 else ''} "
+                f"{pct(share)} of what is left for the plant ({g_s:.2f} -> {v['gap_after_db']:.2f} dB")
+    elif v["explained"] == "complete":
+        txt += (f"; through the fitted chain the nominal plant is at noise ({g_s:.2f} dB against a floor of "
+                f"{floor:.2f} dB): nothing is left for the plant (magnitude gap {v['gap_before_db']:.2f} -> "
+                f"{g_s:.2f} dB")
+    else:
+        txt += (f"; through the fitted chain {g_s:.2f} dB are left for the plant (floor {floor:.2f} dB), which no "
+                f"plant candidate explains (magnitude gap {v['gap_before_db']:.2f} -> {g_s:.2f} dB")
+    return txt
+
+
 def headline(result: dict) -> str:
     """One line: where the gap is, what explains it and how much, on held-out data."""
     w, v = result["where"], result["verdict"]
@@ -126,9 +207,13 @@ def headline(result: dict) -> str:
                     f"no candidate is needed")
         return (f"{first}; no candidate explains it beyond noise on held-out {unit} "
                 f"(gap {g0:.2f} dB, floor {floor:.2f} dB, threshold {v['threshold_db']:.2f} dB)")
-    what = components_words(v["components"])
-    line = (f"{first}; {what} explain{'s' if len(v['components']) == 1 else ''} {pct(v['shrink'])} of it on "
-            f"held-out {unit} ({g0:.2f} -> {v['gap_after_db']:.2f} dB")
+    sensors = [c for c in v["components"] if c["kind"] == "sensor"]
+    if sensors:
+        line = f"{first}; {_sensor_line(result, sensors)}"
+    else:
+        what = components_words(v["components"])
+        line = (f"{first}; {what} explain{'s' if len(v['components']) == 1 else ''} {pct(v['shrink'])} of it on "
+                f"held-out {unit} ({g0:.2f} -> {v['gap_after_db']:.2f} dB")
     e = v["errors"]
     line += (f"; TFE error {100 * e['tfe_before']:.1f} -> {100 * e['tfe_after']:.1f} %, s_tx error "
              f"{100 * e['s_tx_before']:.1f} -> {100 * e['s_tx_after']:.1f} %)")
