@@ -153,6 +153,11 @@ def cmd_replay(a: argparse.Namespace) -> int:
     from .simulate import replay
 
     params = _plant(a.plant, _effects(a.effect), a.allow_out_of_range)
+    chain = None
+    if getattr(a, "sensors", None):
+        from .sensor_chain import read_sensors
+
+        chain = read_sensors(a.sensors)
     out = check_target(a.out, "--out", folder=True)
     src = run_stem(Path(a.run).resolve())
     if out.resolve() == src.parent:
@@ -161,7 +166,12 @@ def cmd_replay(a: argparse.Namespace) -> int:
     run = read_run(a.run)
     _check_samples(run.t.size, f"replay of {run.label()} ({run.t.size} samples)",
                    "replay a shorter run (split its CSV)")
-    model = replay(params, run)
+    if chain is not None:
+        from .sensor_chain import replay_through
+
+        model = replay_through(params, run, chain)
+    else:
+        model = replay(params, run)
     stem = write_run(model, out, overwrite=a.overwrite)
     from .metrics import criteria
 
@@ -172,8 +182,29 @@ def cmd_replay(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_benchmark_diagnosis(a: argparse.Namespace) -> int:
+    """``seat-env benchmark diagnosis``: measured detection rates of ``diagnose``."""
+    from .benchmark.diagnosis import DURATION_S, format_benchmark, run_benchmark
+
+    cases = 100 if a.cases is None else a.cases
+    if cases < 1:
+        raise InputError(f"--cases must be at least 1, got {cases}")
+    duration = a.duration or DURATION_S
+    if duration < 12.0:
+        raise InputError(f"--duration {duration:g}: the diagnosis needs runs of at least 12 s")
+    _check_samples(6 * duration * 1000.0 * 2, f"benchmark diagnosis: 6 runs of {duration:g} s per case, two at once",
+                   "shorten --duration")
+    result = run_benchmark(cases, 0 if a.seed is None else a.seed, duration, address=a.address)
+    print(format_benchmark(result))
+    if a.json:
+        write_json(a.json, result)
+    return 0
+
+
 def cmd_benchmark(a: argparse.Namespace) -> int:
     check_target(a.json, "--json")
+    if a.which == "diagnosis":
+        return cmd_benchmark_diagnosis(a)
     if a.which == "paper":
         from .benchmark.paper import BENCH_DURATION_S, BENCH_SEEDS, format_table, run_paper_benchmark
 
@@ -378,13 +409,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-out-of-range", action="store_true",
                    help="accept effect values outside the catalogue's documented ranges")
     p.add_argument("--overwrite", action="store_true", help="replace an existing run of the same name")
+    p.add_argument("--sensors", metavar="FILE", help="pass the model through this measurement chain (a sensors "
+                   "file, e.g. from diagnose --export-sensors): driven by the true base, recorded as the stand would")
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("benchmark", help="paper tables, the controller front, robustness on other plants",
                        description="paper: the model against Tables 2 and 3. controllers: the TFE-stroke front "
                                    "of constant voltages, sky-hook gains, stroke guards and a policy. robustness: "
-                                   "a policy's margin over that front recomputed on other plants.")
-    p.add_argument("which", choices=("paper", "controllers", "robustness"))
+                                   "a policy's margin over that front recomputed on other plants. diagnosis: "
+                                   "detection rates of seat-env diagnose on random cases (effects, calibration "
+                                   "errors, sensor faults, compounds, none).")
+    p.add_argument("which", choices=("paper", "controllers", "robustness", "diagnosis"))
     p.add_argument("--json", metavar="OUT")
     p.add_argument("--plant", default="paper")
     p.add_argument("--passive", default="passive", help="passive preset for table3-passive")
@@ -396,6 +431,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plants", metavar="A.yaml,B.yaml", help="(robustness) plant files to test on, beside the nominal")
     p.add_argument("--effects", metavar="SPEC;SPEC", help="(robustness) one plant per effect spec "
                    "NAME:key=value,... (as simulate --effect); default: each catalogue effect at its typical value")
+    p.add_argument("--cases", type=int, metavar="N", help="(diagnosis) cases drawn (default 100)")
+    p.add_argument("--seed", type=_seed, help="(diagnosis) seed of the draws (default 0)")
+    p.add_argument("--address", help="(diagnosis) a running Ray cluster (e.g. auto); default: the local worker pool")
     p.set_defaults(func=cmd_benchmark)
 
     p = sub.add_parser("evaluate", help="TFE, s_tx and reward of an agent",

@@ -392,3 +392,21 @@ def write_sensors(path: str | Path, chain: SensorChain, header: str = "",
 
     write_text(path, sensors_text(chain, header, notes))
     return Path(path)
+
+
+def replay_through(params, run, chain: SensorChain):
+    """The model's run for a measured one, as this stand's chain would record it: the model is
+    driven by the true base behind the recorded ``a_base`` (and the recorded ``u``), from rest;
+    its seat acceleration and stroke pass through the ``a_seat`` and ``x_rel`` chains; the
+    ``a_base`` column stays as recorded (it is what the base channel recorded). The optional
+    columns (current, damper force, velocities) are the model's own."""
+    from dataclasses import replace
+
+    from .simulate import replay
+
+    src = replace(run, a_base=chain.base_input(run.a_base, run.fs))
+    model = replay(params, src)
+    a_seat, x_rel = chain.record_outputs(model.a_seat, model.x_rel, run.fs)
+    meta = dict(model.meta)
+    meta["notes"] = f"{meta.get('notes', '')}; through the measurement chain {chain.to_mapping()}".strip("; ")
+    return replace(model, a_base=np.array(run.a_base, dtype=float), a_seat=a_seat, x_rel=x_rel, meta=meta)

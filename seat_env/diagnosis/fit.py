@@ -377,3 +377,25 @@ def run_tasks(tasks: Sequence[tuple], budget: Budget, workers: int | None = None
     finally:
         if own_bar:
             bar.close()
+
+
+def imap_calls(fn: Callable, items: Sequence, workers: int | None = None):
+    """``(index, fn(item))`` for every item, as each finishes, in the fit worker pool (each
+    worker replays with the serial kernel); in this process with one worker. ``fn`` must be a
+    module-level function (it is pickled). An interrupted pool is not reused."""
+    from concurrent.futures import as_completed
+
+    workers = default_workers() if workers is None else max(1, int(workers))
+    if workers == 1 or len(items) <= 1:
+        for i, x in enumerate(items):
+            yield i, fn(x)
+        return
+    ex, _ = _pool(workers)
+    try:
+        futs = {ex.submit(fn, x): i for i, x in enumerate(items)}
+        for f in as_completed(futs):
+            yield futs[f], f.result()
+    except BaseException:
+        _POOL.pop(workers, None)
+        _terminate(ex)
+        raise
