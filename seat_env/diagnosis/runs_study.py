@@ -236,7 +236,7 @@ def diagnose(runs_dir, nominal: PlantParams, holdout, singles, progress: bool, w
 
 def _document(study: "RunsStudy", stage, res, verdict: dict, budget, workers) -> tuple[dict, dict, PlantParams]:
     """The result document of a search on measured runs, its plot data and the final plant."""
-    from .words import crit, r, rl
+    from .words import r, rl
 
     rds, nominal, th = study.rds, study.nominal, res.thresholds
     chained = [gap.with_chain(rd, stage.reported) for rd in rds]
@@ -256,19 +256,8 @@ def _document(study: "RunsStudy", stage, res, verdict: dict, budget, workers) ->
 
     fin_score = best.score if best is not None else res.nominal
     nom_hold, aug_hold = res.nominal.detail[0], fin_score.detail[0]
-    holdout_rows = []
-    for i, rd in enumerate(study.held):
-        m = gap.measured_criteria(rd)
-        holdout_rows.append({"run": rd.name, "measured": crit(m), "nominal": crit(nom_hold.criteria[i]),
-                             "augmented": crit(aug_hold.criteria[i]),
-                             "gap_nominal_db": r(nom_hold.run_gap[i]), "gap_augmented_db": r(aug_hold.run_gap[i])})
-    per_run = []
-    for i, rd in enumerate(rds):
-        m, c = gap.measured_criteria(rd), nom_all.criteria[i]
-        per_run.append({"run": rd.name, "controller": rd.controller, "load_kg": rd.load_kg,
-                        "rms_ms2": r(rd.rms_base), "fit": i in study.fit_idx, "gap_db": r(nom_all.run_gap[i]),
-                        "floor_db": r(all_floor_runs[i]), "measured": crit(m), "nominal": crit(c),
-                        "tfe_err": r(c["tfe"] / m["tfe"] - 1.0), "s_tx_err": r(c["s_tx_mm"] / m["s_tx_mm"] - 1.0)})
+    holdout_rows = _holdout_rows(study.held, nom_hold, aug_hold)
+    per_run = _per_run(rds, nom_all, all_floor_runs, study.fit_idx)
     hold_comps = [s.detail[0] for s in [res.nominal] + [f.score for f in res.singles]]
     hold_floor_bands = noise.floor_matrix(hold_comps)
     with np.errstate(all="ignore"):
@@ -298,19 +287,7 @@ def _document(study: "RunsStudy", stage, res, verdict: dict, budget, workers) ->
                           "holdout_best_db": rl(np.nanmean(aug_hold.band_abs, axis=0)),
                           "holdout_floor_db": rl(np.nanmean(hold_floor_bands, axis=0))},
                 "runs": per_run},
-        "noise": {"method": "bands: delete-one-segment jackknife of the paired per-bin dB error, as expected |error| "
-                            "(sd x sqrt(2/pi)), smallest over the nominal and the single candidates, aggregated like "
-                            "the gap; criteria: delete-one-block (10 s) jackknife of the paired dB error, with the "
-                            "sensors' noise bias (from each channel's level above 50 Hz) in quadrature",
-                  "holdout_db": r(th.band_floor), "holdout_criteria_db": r(th.crit_floor),
-                  "fit_runs_db": r(all_floor), "threshold_db": r(th.band), "criteria_threshold_db": r(th.crit)},
-        "fit": {"budget": budget.as_dict(), "parameter_space": "unit box; log scale for ranges of a decade or more",
-                "search": "single candidates (effects in their template form, calibration keys), then compound "
-                          "models refitted together from the current optimum (at most 3 components), each "
-                          "accepted component's other forms; every fit: start design (even grid for one parameter, "
-                          "Latin hypercube otherwise), then least_squares (trf, bounded) from the best distinct "
-                          "starts, on band and criteria residuals",
-                "workers": fitmod.default_workers() if workers is None else int(workers)},
+        **_method_docs(th, all_floor, budget, workers),
         "sensors": stage.doc,
         "phase": _phase_doc(nom_hold, aug_hold, hold_phase_floor, th),
         "command": phase.command_evidence(chained, study.held),
@@ -320,6 +297,54 @@ def _document(study: "RunsStudy", stage, res, verdict: dict, budget, workers) ->
              "held_recs": {"nominal": res.nominal.detail[1], "augmented": fin_score.detail[1]},
              "best": result["augmented_effect"]}
     return result, plots, final_params
+
+
+def _holdout_rows(held: list, nom_hold, aug_hold) -> list[dict]:
+    from .words import crit, r
+
+    rows = []
+    for i, rd in enumerate(held):
+        rows.append({"run": rd.name, "measured": crit(gap.measured_criteria(rd)), "nominal": crit(nom_hold.criteria[i]),
+                     "augmented": crit(aug_hold.criteria[i]),
+                     "gap_nominal_db": r(nom_hold.run_gap[i]), "gap_augmented_db": r(aug_hold.run_gap[i])})
+    return rows
+
+
+def _per_run(rds: list, nom_all, floor_runs: np.ndarray, fit_idx: list) -> list[dict]:
+    from .words import crit, r
+
+    rows = []
+    for i, rd in enumerate(rds):
+        m, c = gap.measured_criteria(rd), nom_all.criteria[i]
+        rows.append({"run": rd.name, "controller": rd.controller, "load_kg": rd.load_kg,
+                     "rms_ms2": r(rd.rms_base), "fit": i in fit_idx, "gap_db": r(nom_all.run_gap[i]),
+                     "floor_db": r(floor_runs[i]), "measured": crit(m), "nominal": crit(c),
+                     "tfe_err": r(c["tfe"] / m["tfe"] - 1.0), "s_tx_err": r(c["s_tx_mm"] / m["s_tx_mm"] - 1.0)})
+    return rows
+
+
+def _method_docs(th, all_floor: float, budget, workers) -> dict:
+    """The ``noise`` and ``fit`` blocks: how the floors and the fits were made."""
+    from .words import r
+
+    return {
+        "noise": {"method": "bands: delete-one-segment jackknife of the paired per-bin dB error, as expected |error| "
+                            "(sd x sqrt(2/pi)), smallest over the nominal and the single candidates, aggregated like "
+                            "the gap; criteria: delete-one-block (10 s) jackknife of the paired dB error, with the "
+                            "sensors' noise bias (from each channel's level above 50 Hz) in quadrature; phase: as the "
+                            "bands, for the phase of the transmissibility",
+                  "holdout_db": r(th.band_floor), "holdout_criteria_db": r(th.crit_floor),
+                  "holdout_phase_db": r(th.phase_floor), "fit_runs_db": r(all_floor), "threshold_db": r(th.band),
+                  "criteria_threshold_db": r(th.crit), "phase_threshold_db": r(th.phase)},
+        "fit": {"budget": budget.as_dict(), "parameter_space": "unit box; log scale for ranges of a decade or more",
+                "search": "the measurement chain first (from the kinematic identity alone); then single candidates "
+                          "(effects in their template form, calibration keys), then compound models refitted "
+                          "together from the current optimum and from a fresh joint start design (at most 3 "
+                          "components), each accepted component's other forms, a backward step; every fit: start "
+                          "design (even grid for one parameter, Latin hypercube otherwise), then least_squares (trf, "
+                          "bounded) from the best distinct starts, on band and criteria residuals",
+                "workers": fitmod.default_workers() if workers is None else int(workers)},
+    }
 
 
 def _phase_doc(nom: "gap.Comparison", aug: "gap.Comparison", floor: np.ndarray, th) -> dict:
