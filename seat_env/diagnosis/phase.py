@@ -124,26 +124,23 @@ def command_lag(u: np.ndarray, law: np.ndarray, fs: float, skip_s: float = 2.0) 
     n0 = int(round(skip_s * fs))
     a = np.asarray(u[n0:], dtype=float) - np.mean(u[n0:])
     b = np.asarray(law[n0:], dtype=float) - np.mean(law[n0:])
-    if a.size < int(4 * LAG_BLOCK_S * fs) or np.std(a) == 0.0 or np.std(b) == 0.0:
+    if a.size < int(4 * LAG_BLOCK_S * fs) + 2 * int(0.2 * fs) or np.std(a) == 0.0 or np.std(b) == 0.0:
         return None
     lags = np.arange(int(math.floor(LAG_RANGE_S[0] * fs)), int(math.ceil(LAG_RANGE_S[1] * fs)) + 1)
+    trim = int(np.max(np.abs(lags)))
     blk = int(LAG_BLOCK_S * fs)
-    nblk = a.size // blk
-    # per block, the cross-correlation at every lag (the command at t against the law at t - lag)
-    cc = np.array([[_shifted_dot(a[i * blk:(i + 1) * blk], b, i * blk, lag) for lag in lags] for i in range(nblk)])
+    nblk = (a.size - 2 * trim) // blk
+    # per block (inside the lags' reach of both ends, so every lag sees the same samples), the
+    # cross-correlation at every lag: the command at t against the law at t - lag
+    cc = np.array([[float(a[trim + i * blk:trim + (i + 1) * blk] @ b[trim + i * blk - lag:trim + (i + 1) * blk - lag])
+                    for lag in lags] for i in range(nblk)])
     best = _peak(cc.sum(0), lags, fs)
     rng = np.random.default_rng(LAG_SEED)
     draws = [_peak(cc[rng.integers(0, nblk, nblk)].sum(0), lags, fs) for _ in range(LAG_DRAWS)]
-    corr = float(np.max(cc.sum(0)) / (np.linalg.norm(a) * np.linalg.norm(b)))
+    used = slice(trim, trim + nblk * blk)
+    corr = float(np.max(cc.sum(0)) / (np.linalg.norm(a[used]) * np.linalg.norm(b[used])))
     return {"lag_s": best, "interval_s": [float(np.quantile(draws, 0.05)), float(np.quantile(draws, 0.95))],
             "correlation": corr}
-
-
-def _shifted_dot(a_blk: np.ndarray, b: np.ndarray, start: int, lag: int) -> float:
-    lo, hi = start - lag, start - lag + a_blk.size
-    if lo < 0 or hi > b.size:
-        return 0.0
-    return float(a_blk @ b[lo:hi])
 
 
 def _peak(c: np.ndarray, lags: np.ndarray, fs: float) -> float:

@@ -32,8 +32,9 @@ Shared by measured runs (:mod:`.runs_study`) and criteria tables
    one is dropped in turn and the rest refitted; a component the model no
    longer needs (the model with it does not pass against the model without)
    is dropped.
-6. Throughout, a calibration is not accepted ahead of an effect that passes
-   too unless it also passes against that effect (:func:`_best_passing`).
+6. Throughout (measured runs), a calibration is not accepted ahead of an
+   effect that passes too unless it also passes against that effect
+   (:func:`_best_passing`).
 """
 
 from __future__ import annotations
@@ -216,14 +217,15 @@ def joint_budget(budget: fitmod.Budget) -> fitmod.Budget:
 
 
 def _best_passing(prev: Score, cands: Sequence[Fitted], th: Thresholds) -> Fitted | None:
-    """The best model that passes against ``prev``; a calibration is not taken ahead of an
-    effect that passes too unless it also passes against that effect (a refitted nominal value
-    can mimic a missing effect; the effect is the physical explanation)."""
+    """The best model that passes against ``prev``; with measured runs, a calibration is not
+    taken ahead of an effect that passes too unless it also passes against that effect (a
+    refitted nominal value can mimic a missing effect, and the runs' spectra are what tells
+    them apart; a table's two criteria per row cannot)."""
     ok = [f for f in cands if passes(prev, f.score, th)]
     if not ok:
         return None
     best = min(ok, key=lambda f: (f.score.combined, f.label))
-    if best.model[-1].kind == "calibration":
+    if best.model[-1].kind == "calibration" and best.score.band is not None:
         effects = [f for f in ok if f.model[-1].kind == "effect"]
         if effects:
             e = min(effects, key=lambda f: (f.score.combined, f.label))

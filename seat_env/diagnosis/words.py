@@ -65,6 +65,9 @@ def describe(kind: str, name: str, params: dict, form: str = "template", nominal
             txt += f" (nominal {_fmt_value(name, getattr(nominal, name))}: {v / getattr(nominal, name):.2f} x)"
         return txt
     if name == "control_delay":
+        if form == "command":
+            return (f"a {1e3 * p['delay_s']:.0f} ms control delay before the recorded command (the command lags "
+                    "the sidecar's sky-hook law on the measured signals)")
         return f"a {1e3 * p['delay_s']:.0f} ms control delay"
     if name == "human_body":
         txt = (f"a seated body ({100 * p['body_mass_ratio']:.0f} % of the load on a {p['body_f_hz']:.1f} Hz mode, "
@@ -208,6 +211,11 @@ def headline(result: dict) -> str:
         return (f"{first}; no candidate explains it beyond noise on held-out {unit} "
                 f"(gap {g0:.2f} dB, floor {floor:.2f} dB, threshold {v['threshold_db']:.2f} dB)")
     sensors = [c for c in v["components"] if c["kind"] == "sensor"]
+    command = [c for c in v["components"] if c.get("form") == "command"]
+    if command and len(command) == len(v["components"]):
+        return (f"{first}; {components_words(command)}: the replay drives the model with the recorded command, so "
+                f"it needs no delay (held-out gap {g0:.2f} dB against a floor of {floor:.2f} dB); a closed-loop "
+                f"model does (--export-plant adds it)")
     if sensors:
         line = f"{first}; {_sensor_line(result, sensors)}"
     else:
