@@ -22,9 +22,10 @@ Draws (:func:`draw_case`), each part over its documented range:
   1-4 at 15-80 Hz; applied by this module's own filters (analog prototypes
   discretised with a first-order hold, skews by an exact band-limited delay),
   not by :mod:`seat_env.sensor_chain`;
-* plant draws whose own noise-free gap on the fit runs is below
-  :data:`MIN_EFFECT_DB` are redrawn (too small to halve), and in a compound
-  every part must show on its own.
+* plant draws whose own noise-free gap on the fit runs or on the held-out
+  runs is below :data:`MIN_EFFECT_DB` are redrawn (too small to halve, or
+  invisible to any held-out judgement), and in a compound every part must
+  show on its own.
 
 Runs: four fit and two held-out runs of the blind tests' design
 (constant 0 V / 55 kg / 1.36 m/s^2, sky-hook / 90 kg / 1.02, sky-hook /
@@ -220,9 +221,11 @@ def build_case(case: dict, nominal: PlantParams) -> tuple[list, dict]:
             continue
         truth = truth_plant(parts, nominal)
         fit_runs = _clean_runs(truth, FIT_DESIGN, dur, fs, rng, "fit")
-        if _plant_shows(parts, nominal, fit_runs):
+        if not _plant_shows(parts, nominal, fit_runs):
+            continue
+        hold_runs = _clean_runs(truth, HOLD_DESIGN, dur, fs, rng, "hold")
+        if _plant_shows(parts, nominal, hold_runs):
             break
-    hold_runs = _clean_runs(truth, HOLD_DESIGN, dur, fs, rng, "hold")
     return parts, {"fit": fit_runs, "hold": hold_runs, "rng": rng}
 
 

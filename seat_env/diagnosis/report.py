@@ -159,10 +159,55 @@ def _nan(vals):
 def _md_params(c: dict) -> str:
     out = []
     for k, v in c["params"].items():
-        sd = c.get("params_sd", {}).get(k)
+        sd = (c.get("params_sd") or {}).get(k)
+        iv = (c.get("params_interval") or {}).get(k)
         b = " (at bound)" if c.get("at_bound", {}).get(k) else ""
-        out.append(f"{k} = {v:.4g}" + (f" ± {sd:.2g}" if sd is not None else "") + b)
+        txt = f"{k} = {v:.4g}" + (f" ± {sd:.2g}" if sd is not None else "")
+        if iv and None not in iv:
+            txt += f" [90 %: {iv[0]:.4g}, {iv[1]:.4g}]"
+        out.append(txt + b)
     return ", ".join(out)
+
+
+KIND_WORDS = {"calibration": "calibration error", "effect": "effect", "sensor": "measurement chain"}
+
+
+def _sensor_md(result: dict) -> list[str]:
+    """The measurement-chain section: the identity before and after, what each channel does."""
+    s = result.get("sensors") or {}
+    ident = s.get("identity", {})
+    if not ident:
+        return []
+    L = ["## Measurement chain", "",
+         f"- source: {s.get('source')}" + (f" (`{s['file']}`)" if s.get("file") else " (fitted from the kinematic "
+                                                                                  "identity, no plant model)")]
+    for key, label in (("fit_runs_as_recorded", "fit runs, as recorded"),
+                       ("fit_runs_through_chain", "fit runs, through the chain"),
+                       ("holdout_as_recorded", "held-out runs, as recorded"),
+                       ("holdout_through_chain", "held-out runs, through the chain")):
+        c = ident.get(key)
+        if c:
+            L.append(f"- kinematic identity, {label}: gap {c['gap_db']:.3f} dB, floor {c['floor_db']:.3f} dB, "
+                     f"statistic {c['statistic']:.2f} (limit {c['limit']:.2f}){' — broken' if c['broken'] else ''}")
+    for c in result["verdict"]["components"]:
+        if c["kind"] == "sensor":
+            L.append(f"- **{c['name']}**: {c['advice']}")
+    return L + [""]
+
+
+def _phase_md(result: dict) -> list[str]:
+    ph = (result.get("phase") or {}).get("transmissibility")
+    cmd = result.get("command") or {}
+    if not ph:
+        return []
+    L = ["## Phase", "", f"- transmissibility phase gap (held out): nominal {ph['nominal_gap_db']:.3f} dB-eq -> "
+         f"{ph['final_gap_db']:.3f} dB-eq (floor {ph['noise_floor_db']:.3f}, threshold {ph['threshold_db']:.3f})"]
+    for key, label in (("fit_runs", "fit runs"), ("holdout", "held-out runs")):
+        x = cmd.get(key)
+        if x:
+            L.append(f"- recorded command against the sky-hook law, {label}: lag {1e3 * x['lag_s']:.1f} ms "
+                     f"(90 %: {1e3 * x['interval_s'][0]:.1f} to {1e3 * x['interval_s'][1]:.1f} ms)")
+    return L + [""]
 
 
 def _markdown(result: dict, figures: list) -> str:
@@ -189,12 +234,14 @@ def _markdown(result: dict, figures: list) -> str:
         L.append(f"- corrected plant: `{v['plant_file']}`")
     L.append("")
     if v["components"]:
-        L += ["| # | kind | component | parameters (± 1 sd) | held-out gap after it, dB |", "|---|---|---|---|---|"]
+        L += ["| # | kind | component | parameters (± 1 sd, 90 % interval) | held-out gap after it, dB |",
+              "|---|---|---|---|---|"]
         for i, c in enumerate(v["components"], 1):
             form = "" if c["form"] in ("template", "value") else f" ({c['form']})"
-            L.append(f"| {i} | {'calibration error' if c['kind'] == 'calibration' else 'effect'} | "
+            L.append(f"| {i} | {KIND_WORDS.get(c['kind'], c['kind'])} | "
                      f"{c['name']}{form} | {_md_params(c)} | {c['holdout_gap_db']:.3f} |")
         L.append("")
+    L += _sensor_md(result) + _phase_md(result)
     if result.get("steps"):
         L += ["### Search steps", ""]
         for i, step in enumerate(result["steps"], 1):
