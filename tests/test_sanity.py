@@ -73,6 +73,16 @@ def test_kinematic_identity_catches_mixed_up_sensors(runs_dir, tmp_path, fn, nee
         read_run(stem)
 
 
+@pytest.mark.parametrize("fn", [lambda r: setattr(r, "a_seat", 0.9 * r.a_seat),
+                                lambda r: setattr(r, "x_rel", np.concatenate([np.zeros(2), r.x_rel[:-2]]))])
+def test_a_measurement_chain_fault_is_a_warning(runs_dir, tmp_path, fn):
+    """A sensitivity error or a skew breaks the identity beyond the record's noise: a warning
+    that names the measurement chain (the diagnosis fits it), not a refusal."""
+    stem = edited(runs_dir, tmp_path, fn)
+    with pytest.warns(RunWarning, match="kinematic identity .* beyond their noise.*measurement chain"):
+        read_run(stem)
+
+
 def test_gravity_offset_is_a_warning(runs_dir, tmp_path):
     stem = edited(runs_dir, tmp_path, lambda r: (setattr(r, "a_seat", r.a_seat + 9.81),
                                                  setattr(r, "a_base", r.a_base + 9.81)))

@@ -1,8 +1,11 @@
 """Sim-to-real diagnosis (spec ``diagnosis.md``): locate the gap between the
-model and measured runs (or summary-level criteria), explain the whole of it
+model and measured runs (or summary-level criteria), tell a fault of the
+stand's measurement chain (fitted first, from the kinematic identity alone:
+:mod:`.chain_fit`, :mod:`.sensors`) from the plant's, explain the whole of it
 with the effects of :mod:`seat_env.plant.effects` and refitted nominal values
 (one or several at once, judged on held-out data against the measurement's
-noise), and write the corrected plant as a file.
+noise, the phase of the transmissibility beside its magnitude: :mod:`.phase`),
+and write the corrected plant and the fitted chain as files.
 
 Entry points: :func:`run_diagnosis` (library) and
 :func:`seat_env.diagnosis.cli.add_parser` / :func:`seat_env.diagnosis.cli.cmd_diagnose`
