@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import run_cli
-from seat_env.benchmark import diagnosis as bd
+from seat_env.diagnosis import benchmark as bd
 from seat_env.sensor_chain import ChannelChain
 
 
@@ -25,7 +25,7 @@ def test_draws_are_seeded_and_cover_every_kind():
 
 def test_part_draws_stay_in_their_documented_ranges():
     from seat_env.diagnosis.candidates import CALIBRATION_KEYS
-    from seat_env.params import load_params
+    from seat_env.presets import load_params
     from seat_env.plant.effects import EFFECTS
 
     rng = np.random.default_rng(0)

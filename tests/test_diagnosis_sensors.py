@@ -28,7 +28,7 @@ import pytest
 from seat_env.diagnosis import fit, run_diagnosis
 from seat_env.diagnosis.words import group_delay_ms
 from seat_env.excitation import white_noise
-from seat_env.params import load_params
+from seat_env.presets import load_params
 from seat_env.plant.effects import apply_effects
 from seat_env.runs import RunWarning, read_runs, write_run
 from seat_env.sensor_chain import read_sensors

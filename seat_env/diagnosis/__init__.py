@@ -7,9 +7,8 @@ with the effects of :mod:`seat_env.plant.effects` and refitted nominal values
 noise, the phase of the transmissibility beside its magnitude: :mod:`.phase`),
 and write the corrected plant and the fitted chain as files.
 
-Entry points: :func:`run_diagnosis` (library) and
-:func:`seat_env.diagnosis.cli.add_parser` / :func:`seat_env.diagnosis.cli.cmd_diagnose`
-(``seat-env diagnose``). Importing this package is cheap; numba and scipy load
+Entry points: :func:`run_diagnosis` (library) and ``seat-env diagnose``
+(:mod:`seat_env.cli.diagnose`). Importing this package is cheap; numba and scipy load
 with the first diagnosis.
 """
 
@@ -17,9 +16,9 @@ from __future__ import annotations
 
 import importlib
 
-__all__ = ["run_diagnosis", "SCHEMA", "add_parser", "cmd_diagnose"]
+__all__ = ["run_diagnosis", "SCHEMA"]
 
-_LAZY = {"run_diagnosis": "core", "SCHEMA": "core", "add_parser": "cli", "cmd_diagnose": "cli"}
+_LAZY = {"run_diagnosis": "core", "SCHEMA": "core"}
 
 
 def __getattr__(name: str):

@@ -27,7 +27,8 @@ from typing import Any, Sequence
 
 from ..atomic import check_target
 from ..errors import InputError
-from ..params import PlantParams, load_params
+from ..params import PlantParams
+from ..presets import load_params
 from ..plant.effects import EFFECTS
 from . import fit as fitmod
 from .candidates import CALIBRATION_KEYS, single_candidates

@@ -4,7 +4,7 @@ The file is the spec's flat YAML (``plant-model.md``: every nominal key, SI)
 with the accepted calibration values in place of the nominal ones and the
 accepted effects' fields; each fitted value carries its ±1 sd as a comment,
 and a header names the runs (or rows) it came from, the verdict and its
-held-out figures. :func:`seat_env.params.load_params` reads it back bit for
+held-out figures. :func:`seat_env.presets.load_params` reads it back bit for
 bit (floats are written with ``repr``).
 """
 
@@ -14,7 +14,8 @@ import math
 from pathlib import Path
 
 from ..atomic import write_text
-from ..params import NOMINAL_KEYS, PlantParams, _yaml_float
+from ..params import NOMINAL_KEYS, PlantParams
+from ..presets import yaml_float
 
 
 def plant_text(params: PlantParams, result: dict, sd: dict[str, float | None], fitted: dict[str, str]) -> str:
@@ -34,7 +35,7 @@ def plant_text(params: PlantParams, result: dict, sd: dict[str, float | None], f
     keys = list(NOMINAL_KEYS) + [k for k in data if k not in NOMINAL_KEYS
                                  and (data[k] != getattr(default, k) or k in fitted)]
     for key in keys:
-        line = f"{key}: {_yaml_float(data[key])}"
+        line = f"{key}: {yaml_float(data[key])}"
         if key in fitted:
             s = sd.get(key)
             line += f"  # {fitted[key]}, +-{s:.3g}" if s is not None and math.isfinite(s) else f"  # {fitted[key]}"

@@ -201,7 +201,7 @@ def recorded(rd: RunData, rec: np.ndarray) -> np.ndarray:
     if rd.chain.a_seat.is_ideal and rd.chain.x_rel.is_ideal:
         return rec
     out = np.array(rec, copy=True)
-    out[:, K.R_A_SEAT], out[:, K.R_X] = rd.chain.record_outputs(rec[:, K.R_A_SEAT], rec[:, K.R_X], rd.fs)
+    out[:, K.TRAJECTORY.a_seat], out[:, K.TRAJECTORY.x_rel] = rd.chain.record_outputs(rec[:, K.TRAJECTORY.a_seat], rec[:, K.TRAJECTORY.x_rel], rd.fs)
     return out
 
 
@@ -257,17 +257,17 @@ def replay_many(params: PlantParams | Sequence[PlantParams], rds: Sequence[RunDa
     """The model's seat acceleration for every run (open loop, from rest),
     plants batched per sample rate through :func:`kernel.integrate_batch`."""
     plist = list(params) if isinstance(params, (list, tuple)) else [params] * len(rds)
-    return [r[:, K.R_A_SEAT] for r in replay_records(plist, rds)]
+    return [r[:, K.TRAJECTORY.a_seat] for r in replay_records(plist, rds)]
 
 
 def replay_records(plist: Sequence[PlantParams], rds: Sequence[RunData]) -> list[np.ndarray]:
-    """Model trajectories (N x kernel.NR) of the runs ``rds`` for plants ``plist``."""
+    """Model trajectories (N x kernel.TRAJECTORY.size) of the runs ``rds`` for plants ``plist``."""
     if SERIAL or len(rds) == 1:
         out = []
         for params, rd in zip(plist, rds):
             P = K.pack(params, rd.load_kg)
             S = K.new_state(P, 1.0 / rd.fs)
-            rec = np.empty((rd.n, K.NR))
+            rec = np.empty((rd.n, K.TRAJECTORY.size))
             K.integrate(S, P, rd.base_input, rd.u, 1.0 / rd.fs, substeps(rd.fs), rec)
             out.append(recorded(rd, rec))
         return out
@@ -287,7 +287,7 @@ def replay_records(plist: Sequence[PlantParams], rds: Sequence[RunData]) -> list
                 U[r, rds[i].n:] = rds[i].u[-1]
         Ts = 1.0 / rds[idx[0]].fs
         S = K.new_state(P, Ts)
-        rec = np.empty((len(idx), n, K.NR))
+        rec = np.empty((len(idx), n, K.TRAJECTORY.size))
         K.integrate_batch(S, P, A, U, Ts, substeps(rds[idx[0]].fs), rec)
         for r, i in enumerate(idx):
             out[i] = recorded(rds[i], rec[r, :rds[i].n])
@@ -401,13 +401,13 @@ def _mean_rms(a: np.ndarray | None) -> float:
 
 
 def compare(rds: Sequence[RunData], recs: Sequence[np.ndarray], with_criteria: bool = True) -> Comparison:
-    """Gap, floor, criteria and phase of the model trajectories ``recs`` (kernel.R_* columns)."""
+    """Gap, floor, criteria and phase of the model trajectories ``recs`` (kernel.TRAJECTORY columns)."""
     from . import phase
 
     ba, bs, bf, rg, rf, cr, tm, ce, cf = [], [], [], [], [], [], [], [], []
     ph = {k: [] for k in ("t_abs", "t_floor", "t_deg", "x_abs", "x_floor")}
     for rd, rec in zip(rds, recs):
-        a = rec[:, K.R_A_SEAT]
+        a = rec[:, K.TRAJECTORY.a_seat]
         Y = rd.seat_fft(a)
         T = rd.transmissibility(Y)
         db = DB * (np.log(np.maximum(T, _EPS)) - np.log(np.maximum(rd.Tm, _EPS)))
@@ -419,10 +419,10 @@ def compare(rds: Sequence[RunData], recs: Sequence[np.ndarray], with_criteria: b
         rg.append(rms_bands(b_abs))
         rf.append(rms_bands(fl))
         tm.append(T)
-        pr = phase.run_phase(rd, Y, rd.stroke_fft(rec[:, K.R_X]))
+        pr = phase.run_phase(rd, Y, rd.stroke_fft(rec[:, K.TRAJECTORY.x_rel]))
         for k in ph:
             ph[k].append(pr[k])
-        mc = criteria.model(rd.crit, a, rec[:, K.R_X], with_floor=with_criteria)
+        mc = criteria.model(rd.crit, a, rec[:, K.TRAJECTORY.x_rel], with_floor=with_criteria)
         cr.append({"tfe": float(mc.values[0]), "s_tx_mm": float(mc.values[1])})
         ce.append(mc.err_db)
         cf.append(mc.floor_db)

@@ -37,8 +37,8 @@ STEP = 0.01
 
 def _run_parts(rd: gap.RunData, rec: np.ndarray) -> tuple[np.ndarray, tuple]:
     """A model's per-segment cross-spectra with the base and its criteria blocks on one run."""
-    Y = rd.seat_fft(rec[:, K.R_A_SEAT])
-    return np.conj(rd.Xb) * Y, criteria.model_blocks(rd.crit, rec[:, K.R_A_SEAT], rec[:, K.R_X])
+    Y = rd.seat_fft(rec[:, K.TRAJECTORY.a_seat])
+    return np.conj(rd.Xb) * Y, criteria.model_blocks(rd.crit, rec[:, K.TRAJECTORY.a_seat], rec[:, K.TRAJECTORY.x_rel])
 
 
 def _residual(rds: Sequence[gap.RunData], parts: list, w_seg: list, w_blk: list, cw: float) -> np.ndarray:
