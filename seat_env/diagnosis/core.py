@@ -61,22 +61,10 @@ def _names(given: Sequence[str] | None, known, what: str) -> list[str] | None:
     return names
 
 
-def run_diagnosis(runs_dir_or_table, plant: str | PlantParams = "paper", holdout=None, json_out=None,
-                  report_dir=None, progress: bool = True, *, workers: int | None = None,
-                  budget: fitmod.Budget | None = None, self_holdout: str = "split",
-                  effects: Sequence[str] | None = None, calibrations: Sequence[str] | None = None,
-                  export_plant=None, max_components: int = MAX_COMPONENTS, sensors=None,
-                  export_sensors=None) -> dict[str, Any]:
-    """Diagnose the gap between the model ``plant`` and measured runs (a folder)
-    or summary-level criteria (a CSV/YAML table). ``effects`` and
-    ``calibrations`` limit the candidates (default: all; ``[]`` for none of a
-    kind); ``max_components`` caps the compound model (1: single candidates
-    only). Returns the JSON document (schema ``seat-env/diagnosis/2``);
-    writes it to ``json_out``, a report to ``report_dir`` and the corrected
-    plant to ``export_plant`` when given, only after everything succeeded. ``sensors``: a
-    sensors file the model is compared through (no chain is fitted then); ``export_sensors``:
-    where to write the measurement chain the diagnosis fitted (measured runs only)."""
-    t_start = time.perf_counter()
+def check_inputs(runs_dir_or_table, holdout, json_out, report_dir, export_plant, sensors, export_sensors,
+                 self_holdout: str, max_components: int) -> str:
+    """Refuse bad arguments of :func:`run_diagnosis` before any work; the input's kind
+    (``"runs"`` or ``"table"``)."""
     check_target(json_out, "--json")
     check_target(report_dir, "--report", folder=True)
     check_target(export_plant, "--export-plant")
@@ -100,6 +88,27 @@ def run_diagnosis(runs_dir_or_table, plant: str | PlantParams = "paper", holdout
         raise InputError(f"self_holdout must be 'split' or 'loro', got {self_holdout!r}")
     if not (isinstance(max_components, int) and 1 <= max_components <= MAX_COMPONENTS):
         raise InputError(f"max_components must be 1 to {MAX_COMPONENTS}, got {max_components!r}")
+    return kind
+
+
+def run_diagnosis(runs_dir_or_table, plant: str | PlantParams = "paper", holdout=None, json_out=None,
+                  report_dir=None, progress: bool = True, *, workers: int | None = None,
+                  budget: fitmod.Budget | None = None, self_holdout: str = "split",
+                  effects: Sequence[str] | None = None, calibrations: Sequence[str] | None = None,
+                  export_plant=None, max_components: int = MAX_COMPONENTS, sensors=None,
+                  export_sensors=None) -> dict[str, Any]:
+    """Diagnose the gap between the model ``plant`` and measured runs (a folder)
+    or summary-level criteria (a CSV/YAML table). ``effects`` and
+    ``calibrations`` limit the candidates (default: all; ``[]`` for none of a
+    kind); ``max_components`` caps the compound model (1: single candidates
+    only). Returns the JSON document (schema ``seat-env/diagnosis/2``);
+    writes it to ``json_out``, a report to ``report_dir`` and the corrected
+    plant to ``export_plant`` when given, only after everything succeeded. ``sensors``: a
+    sensors file the model is compared through (no chain is fitted then); ``export_sensors``:
+    where to write the measurement chain the diagnosis fitted (measured runs only)."""
+    t_start = time.perf_counter()
+    kind = check_inputs(runs_dir_or_table, holdout, json_out, report_dir, export_plant, sensors, export_sensors,
+                        self_holdout, max_components)
     nominal = plant if isinstance(plant, PlantParams) else load_params(plant)
     singles = single_candidates(nominal, _names(effects, list(EFFECTS), "effect"),
                                 _names(calibrations, list(CALIBRATION_KEYS), "calibration key"))

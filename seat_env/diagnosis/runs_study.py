@@ -272,21 +272,8 @@ def _document(study: "RunsStudy", stage, res, verdict: dict, budget, workers) ->
         "holdout_method": study.method,
         "holdout_runs": [rd.name for rd in study.held],
         "fit_runs": [rds[i].name for i in study.fit_idx],
-        "gap": {"definition": "Welch H1 (Hann, %g s segments, 50 %% overlap, first %g s dropped) of measurement and "
-                              "model on the same segments; mean |20 log10(T_model/T_meas)| over the excited bins of "
-                              "each one-third-octave band 0.5-10 Hz; RMS over bands; mean over runs. Criteria gap: "
-                              "RMS of the dB errors of TFE and s_tx (x_rel low-passed at %g Hz on both sides), mean "
-                              "over runs" % (gap.SEG_S, gap.SKIP_S, criteria.LP_HZ),
-                "gap_db": r(nom_all.gap), "criteria_gap_db": r(nom_all.crit_gap), "noise_floor_db": r(all_floor),
-                "tfe_err_mean_abs": r(float(np.mean([abs(x["tfe_err"]) for x in per_run]))),
-                "s_tx_err_mean_abs": r(float(np.mean([abs(x["s_tx_err"]) for x in per_run]))),
-                "bands": {"centres_hz": list(gap.NOMINAL), "nominal_gap_db": rl(prof),
-                          "noise_floor_db": rl(prof_floor),
-                          "best_candidate_gap_db": rl(np.nanmean(fin_all.band_abs, axis=0)),
-                          "holdout_nominal_db": rl(np.nanmean(nom_hold.band_abs, axis=0)),
-                          "holdout_best_db": rl(np.nanmean(aug_hold.band_abs, axis=0)),
-                          "holdout_floor_db": rl(np.nanmean(hold_floor_bands, axis=0))},
-                "runs": per_run},
+        "gap": _gap_doc(nom_all, fin_all, nom_hold, aug_hold, hold_floor_bands, prof, prof_floor, all_floor,
+                        per_run),
         **_method_docs(th, all_floor, budget, workers),
         "sensors": stage.doc,
         "phase": _phase_doc(nom_hold, aug_hold, hold_phase_floor, th),
@@ -297,6 +284,28 @@ def _document(study: "RunsStudy", stage, res, verdict: dict, budget, workers) ->
              "held_recs": {"nominal": res.nominal.detail[1], "augmented": fin_score.detail[1]},
              "best": result["augmented_effect"]}
     return result, plots, final_params
+
+
+def _gap_doc(nom_all, fin_all, nom_hold, aug_hold, hold_floor_bands, prof, prof_floor, all_floor,
+             per_run: list) -> dict:
+    """The document's ``gap`` section: its definition, the nominal gap and its bands."""
+    from .words import r, rl
+
+    return {"definition": "Welch H1 (Hann, %g s segments, 50 %% overlap, first %g s dropped) of measurement "
+                          "and model on the same segments; mean |20 log10(T_model/T_meas)| over the excited bins "
+                          "of each one-third-octave band 0.5-10 Hz; RMS over bands; mean over runs. Criteria gap: "
+                          "RMS of the dB errors of TFE and s_tx (x_rel low-passed at %g Hz on both sides), mean "
+                          "over runs" % (gap.SEG_S, gap.SKIP_S, criteria.LP_HZ),
+           "gap_db": r(nom_all.gap), "criteria_gap_db": r(nom_all.crit_gap), "noise_floor_db": r(all_floor),
+           "tfe_err_mean_abs": r(float(np.mean([abs(x["tfe_err"]) for x in per_run]))),
+           "s_tx_err_mean_abs": r(float(np.mean([abs(x["s_tx_err"]) for x in per_run]))),
+           "bands": {"centres_hz": list(gap.NOMINAL), "nominal_gap_db": rl(prof),
+                     "noise_floor_db": rl(prof_floor),
+                     "best_candidate_gap_db": rl(np.nanmean(fin_all.band_abs, axis=0)),
+                     "holdout_nominal_db": rl(np.nanmean(nom_hold.band_abs, axis=0)),
+                     "holdout_best_db": rl(np.nanmean(aug_hold.band_abs, axis=0)),
+                     "holdout_floor_db": rl(np.nanmean(hold_floor_bands, axis=0))},
+           "runs": per_run}
 
 
 def _holdout_rows(held: list, nom_hold, aug_hold) -> list[dict]:
