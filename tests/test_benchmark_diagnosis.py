@@ -84,7 +84,8 @@ def test_summary_counts_and_formats():
         return {"kind": kind, "truth_causes": truth, "answer_causes": answer, "exact": truth == answer,
                 "all_parts": set(truth) <= set(answer),
                 "complete_wrong": explained == "complete" and bool(set(answer) - set(truth)),
-                "explained": explained, "shrink": 0.9, "time_s": 10.0, "errors": [], "covered": []}
+                "explained": explained, "shrink": 0.9, "time_s": 10.0, "cpu_s": 8.0, "errors": [], "covered": [],
+                "truth": [{"kind": "sensor", "name": "a_seat", "fault": "gain"}] if kind == "sensor" else []}
     rs = [case("effect", ["effect:stiction"], ["effect:stiction"]), case("sensor", ["sensor:a_seat"], ["sensor:a_base"]),
           case("none", [], []), case("none", [], ["calibration:x_stop"], "partly"),
           case("compound", ["effect:free_play", "calibration:m_frame"], ["calibration:m_frame", "effect:free_play"])]
@@ -93,8 +94,10 @@ def test_summary_counts_and_formats():
     assert s["none_false_positive"] == {"n": 2, "hits": 1, "rate": 0.5}
     assert s["compound_both"]["rate"] == 1.0 and s["complete_with_wrong_cause"] == 1
     assert s["confusion"]["sensor:a_seat"] == {"sensor:a_base": 1}
+    assert s["by_sensor_fault"] == {"gain": {"n": 1, "hits": 0, "rate": 0.0}} and s["time_s"]["cpu_median"] == 8.0
     text = bd.format_benchmark({"summary": s, "settings": {"cases": 5, "seed": 0, "duration_s": 30.0}})
-    assert "single causes named exactly" in text and "confusion" in text
+    assert "single causes named exactly" in text and "confusion" in text and "CPU median 8 s" in text
+    assert "    gain" in text
 
 
 def test_cli_refusals(tmp_path):

@@ -30,9 +30,13 @@ def summarise(results: list, wall_s: float) -> dict:
         confusion.setdefault(row, {}).setdefault(col, 0)
         confusion[row][col] += 1
     shrink = [r["shrink"] for r in results if r["kind"] != "none" and r["shrink"] is not None]
-    times = [r["time_s"] for r in results]
+    times, cpu = [r["time_s"] for r in results], [r["cpu_s"] for r in results]
+    faults = {}
+    for r in by["sensor"]:
+        faults.setdefault(r["truth"][0]["fault"], []).append(r)
     return {"single": rate(singles, "exact"), "single_named": rate(singles, "all_parts"),
             "by_kind": {k: rate(by[k], "exact" if k != "compound" else "all_parts") for k in KINDS if k != "none"},
+            "by_sensor_fault": {f: rate(rs, "exact") for f, rs in sorted(faults.items())},
             "compound_both": rate(by["compound"], "all_parts"),
             "none_false_positive": {"n": len(by["none"]), "hits": sum(bool(r["answer_causes"]) for r in by["none"]),
                                     "rate": (sum(bool(r["answer_causes"]) for r in by["none"]) / len(by["none"]))
@@ -42,7 +46,7 @@ def summarise(results: list, wall_s: float) -> dict:
             "coverage_90": {"n": len(covered), "rate": (sum(covered) / len(covered)) if covered else None},
             "shrink": {"n": len(shrink), "p10": _q(shrink, 0.1), "median": _q(shrink, 0.5), "p90": _q(shrink, 0.9)},
             "time_s": {"median": _q(times, 0.5), "p90": _q(times, 0.9), "max": max(times) if times else None,
-                       "wall": round(wall_s, 1)},
+                       "wall": round(wall_s, 1), "cpu_median": _q(cpu, 0.5), "cpu_p90": _q(cpu, 0.9)},
             "confusion": confusion}
 
 
@@ -60,6 +64,9 @@ def format_benchmark(result: dict) -> str:
         lines.append(f"{label:<32} {x['hits']:>3} / {x['n']:<3} {_pct(x['rate'])}")
     for k, x in s["by_kind"].items():
         lines.append(f"  {k:<30} {x['hits']:>3} / {x['n']:<3} {_pct(x['rate'])}")
+        if k == "sensor":
+            for f, y in s.get("by_sensor_fault", {}).items():
+                lines.append(f"    {f:<28} {y['hits']:>3} / {y['n']:<3} {_pct(y['rate'])}")
     lines.append(f"{'complete verdicts, wrong cause':<32} {s['complete_with_wrong_cause']:>3}")
     for k, x in s["param_rel_error"].items():
         med = "-" if x["median"] is None else f"{100 * x['median']:.1f} %"
@@ -72,7 +79,8 @@ def format_benchmark(result: dict) -> str:
         lines.append(f"shrink (not none)                 p10 {_pct(sh['p10'])}, median {_pct(sh['median'])}, "
                      f"p90 {_pct(sh['p90'])}")
     t = s["time_s"]
-    lines.append(f"time per case                     median {t['median']:.0f} s, p90 {t['p90']:.0f} s; "
+    cpu = f"; CPU median {t['cpu_median']:.0f} s, p90 {t['cpu_p90']:.0f} s" if t.get("cpu_median") is not None else ""
+    lines.append(f"time per case                     median {t['median']:.0f} s, p90 {t['p90']:.0f} s{cpu}; "
                  f"wall {t['wall']:.0f} s")
     lines += ["", "confusion (truth -> answer: count)"]
     for row, cols in sorted(s["confusion"].items()):
