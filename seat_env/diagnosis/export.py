@@ -79,7 +79,7 @@ def write_sensors(path, result: dict, found) -> Path:
     comps = [c for c in result["verdict"]["components"] if c["kind"] == "sensor"]
     notes = {c["name"]: {k: f"90 % interval {lo:.4g} to {hi:.4g}" for k, (lo, hi) in c.get("params_interval", {}).items()
                          if lo is not None and hi is not None} for c in comps}
-    header = ["seat-env sensors file written by `seat-env diagnose --export-sensors`",
+    header = ["sensors file (the measurement chain) written by `seat-env diagnose --export-sensors`",
               f"data: {inp.get('runs_dir')}; held out: {result['holdout_method']}",
               f"verdict: {result['line']}"]
     if stage is not None and stage.source == "file":
