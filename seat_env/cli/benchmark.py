@@ -11,27 +11,28 @@ from ..errors import InputError
 from . import options as o
 
 HINT = "shorten --duration or give fewer --seeds"
-WHICH = ("paper", "controllers", "robustness", "speed", "accuracy", "training")
+WHICH = ("paper", "controllers", "robustness", "speed", "accuracy", "training", "diagnosis")
 #: Seconds per run of ``benchmark accuracy`` when --duration is not given.
 ACCURACY_DURATION_S = 30.0
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
-        "benchmark", help="paper tables, the controller front, robustness, speed, accuracy and training",
+        "benchmark", help="paper tables, the controller front, robustness, speed, accuracy, training and diagnosis",
         description="paper: the model against Tables 2 and 3. controllers: the TFE-stroke front of constant "
                     "voltages, sky-hook gains, stroke guards and a policy. robustness: a policy's margin over that "
                     "front recomputed on other plants. speed: figures measured in this process against references "
                     "measured in the same run. accuracy: the internal step's TFE and s_tx errors over the "
                     "operating envelope against a 20 kHz reference. training: the PPO trainers side by side "
                     "(env-steps/s, collect/update split, time to a policy that beats the front on the "
-                    "validation seeds).")
+                    "validation seeds). diagnosis: detection rates of seat-env diagnose on random cases (effects, "
+                    "calibration errors, sensor faults, compounds, none).")
     p.add_argument("which", choices=WHICH)
     o.add_json(p)
     o.add_plant(p, help=None, effects=False)
     p.add_argument("--passive", default="passive", help="passive preset for table3-passive")
     o.add_seeds(p)
-    o.add_duration(p, "seconds per run (default 120; accuracy: 30)")
+    o.add_duration(p, "seconds per run (default 120; accuracy: 30; diagnosis: 30)")
     p.add_argument("--policy", help="(controllers, robustness) an SB3 policy .zip or an exported policy DIR; "
                    "(robustness) several, comma-separated, share the fronts")
     o.add_plot(p, "(controllers) TFE-versus-stroke plot; (robustness) margins")
@@ -44,10 +45,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--total-timesteps", type=o.whole(1), help="(training) budget per trainer (default 3000000)")
     p.add_argument("--eval-every", type=o.whole(1), help="(training) steps between validation scores "
                                                          "(default 100000)")
-    p.add_argument("--seed", type=o.seed, help="(training) training seed (default 1)")
+    p.add_argument("--seed", type=o.seed, help="(training) training seed (default 1); (diagnosis) seed of the "
+                                               "draws (default 0)")
     p.add_argument("--full-budget", action="store_true", help="(training) train the whole budget instead of "
                                                                "stopping at the first policy that beats the front")
-    o.add_quiet(p, "(controllers, robustness, accuracy, training) no progress output")
+    p.add_argument("--cases", type=int, metavar="N", help="(diagnosis) cases drawn (default 100)")
+    p.add_argument("--address", help="(diagnosis) a Ray cluster to run the cases on (auto, HOST:PORT, "
+                   "ray://HOST:10001); default: the local worker pool")
+    p.add_argument("--workers", type=int, metavar="N", help="(diagnosis) local processes (default: up to 2)")
+    o.add_quiet(p, "(controllers, robustness, accuracy, training, diagnosis) no progress output")
     p.set_defaults(func=run, memory_hint=HINT)
     return p
 
@@ -125,8 +131,27 @@ def training(a: argparse.Namespace) -> dict:
     return result
 
 
+def diagnosis(a: argparse.Namespace) -> dict:
+    from ..diagnosis.benchmark import DURATION_S, MIN_DURATION_S, format_benchmark, run_benchmark
+
+    cases = 100 if a.cases is None else a.cases
+    if cases < 1:
+        raise InputError(f"--cases must be at least 1, got {cases}")
+    if a.workers is not None and a.workers < 1:
+        raise InputError(f"--workers must be at least 1, got {a.workers}")
+    duration = a.duration or DURATION_S
+    if duration < MIN_DURATION_S:
+        raise InputError(f"--duration {duration:g}: the diagnosis needs runs of at least {MIN_DURATION_S:g} s")
+    o.check_samples(6 * duration * 1000.0 * 2, f"benchmark diagnosis: 6 runs of {duration:g} s per case, "
+                    "two cases at once", "shorten --duration")
+    result = run_benchmark(cases, 0 if a.seed is None else a.seed, duration, address=a.address,
+                           workers=a.workers, progress=not a.quiet)
+    print(format_benchmark(result))
+    return result
+
+
 BENCHMARKS = {"paper": paper, "controllers": controllers, "robustness": robustness, "speed": speed,
-              "accuracy": accuracy, "training": training}
+              "accuracy": accuracy, "training": training, "diagnosis": diagnosis}
 
 
 def run(a: argparse.Namespace) -> int:

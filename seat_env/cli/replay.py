@@ -22,6 +22,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--effect", action="append", metavar=o.EFFECT_METAVAR)
     p.add_argument("--allow-out-of-range", action="store_true", help=o.OUT_OF_RANGE_HELP)
     p.add_argument("--overwrite", action="store_true", help="replace an existing run of the same name")
+    p.add_argument("--sensors", metavar="FILE", help="pass the model through this measurement chain (a sensors "
+                   "file, e.g. from diagnose --export-sensors): driven by the true base, recorded as the stand would")
     p.set_defaults(func=run, memory_hint=HINT)
     return p
 
@@ -32,6 +34,11 @@ def run(a: argparse.Namespace) -> int:
     from ..simulate import replay
 
     params = o.plant_from(a.plant, o.effects_from(a.effect), a.allow_out_of_range)
+    chain = None
+    if getattr(a, "sensors", None):
+        from ..sensor_chain import read_sensors
+
+        chain = read_sensors(a.sensors)
     out = check_target(a.out, "--out", folder=True)
     src = run_stem(Path(a.run).resolve())
     if out.resolve() == src.parent:
@@ -39,7 +46,12 @@ def run(a: argparse.Namespace) -> int:
     check_run_name(out, src.name, a.overwrite)
     measured = read_run(a.run)
     o.check_samples(measured.t.size, f"replay of {measured.label()} ({measured.t.size} samples)", HINT)
-    model = replay(params, measured)
+    if chain is None:
+        model = replay(params, measured)
+    else:
+        from ..simulate import replay_through
+
+        model = replay_through(params, measured, chain)
     stem = write_run(model, out, overwrite=a.overwrite)
     cm = criteria(measured.a_base, measured.a_seat, measured.x_rel, measured.fs)
     cs = criteria(model.a_base, model.a_seat, model.x_rel, model.fs)

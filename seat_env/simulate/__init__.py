@@ -13,7 +13,7 @@ module                        job
 """
 
 from .intrinsics import compiled_for
-from .replay import replay, replay_arrays
+from .replay import replay, replay_arrays, replay_through
 from .rollout import (Controller, Setup, pack_plant, rollout, rollout_batch, rollout_criteria, rollout_many,
                       run_from_record, simulate)
 from .step import INTERNAL_HZ, LOOP_STATE, RECORD, WD_SECTIONS, control_step, padded_wd_sos, substeps
@@ -24,6 +24,6 @@ from .workspace import (WORKSPACE, EpisodeStatistics, env_reset, env_step, env_s
 __all__ = ["INTERNAL_HZ", "LOOP_STATE", "RECORD", "VECTOR_FLAG", "VECTOR_RESULT", "WD_SECTIONS", "WORKSPACE",
            "Controller", "EpisodeStatistics", "Setup", "compiled_for", "control_step", "env_reset", "env_step",
            "env_step_record", "episode_statistics", "new_workspace", "pack_plant", "padded_wd_sos", "replay",
-           "replay_arrays", "rollout", "rollout_batch", "rollout_criteria", "rollout_many", "run_from_record",
+           "replay_arrays", "replay_through", "rollout", "rollout_batch", "rollout_criteria", "rollout_many", "run_from_record",
            "simulate", "steal_counters", "substeps", "vector_step", "vector_step_serial", "workspace_size",
            "workspace_views"]

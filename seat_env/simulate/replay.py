@@ -8,6 +8,7 @@ import numpy as np
 from ..params import PlantParams
 from ..plant import kernel as K
 from ..runs import MeasuredRun
+from ..sensor_chain import SensorChain
 from .rollout import pack_plant, run_from_record
 from .step import INTERNAL_HZ, substeps
 
@@ -30,3 +31,19 @@ def replay(params: PlantParams, run: MeasuredRun, internal_hz: float = INTERNAL_
     meta = dict(run.meta)
     meta["notes"] = (f"seat-env replay of {run.name} through the model; " + str(run.meta.get("notes", ""))).strip()
     return run_from_record(run.name, run.a_base, rec, run.u, run.fs, meta, t=run.t.copy())
+
+
+def replay_through(params: PlantParams, run: MeasuredRun, chain: SensorChain) -> MeasuredRun:
+    """The model's run for a measured one, as this stand's chain would record it: the model is
+    driven by the true base behind the recorded ``a_base`` (and the recorded ``u``), from rest;
+    its seat acceleration and stroke pass through the ``a_seat`` and ``x_rel`` chains; the
+    ``a_base`` column stays as recorded (it is what the base channel recorded). The optional
+    columns (current, damper force, velocities) are the model's own."""
+    from dataclasses import replace
+
+    src = replace(run, a_base=chain.base_input(run.a_base, run.fs))
+    model = replay(params, src)
+    a_seat, x_rel = chain.record_outputs(model.a_seat, model.x_rel, run.fs)
+    meta = dict(model.meta)
+    meta["notes"] = f"{meta.get('notes', '')}; through the measurement chain {chain.to_mapping()}".strip("; ")
+    return replace(model, a_base=np.array(run.a_base, dtype=float), a_seat=a_seat, x_rel=x_rel, meta=meta)
