@@ -64,8 +64,8 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, cmd):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_diagnosis_module_bad_input_is_one_line(tmp_path):
-    res = subprocess.run([sys.executable, "-m", "seat_env.diagnosis", "diagnose", str(tmp_path / "none")],
+def test_diagnose_bad_input_is_one_line(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "seat_env", "diagnose", str(tmp_path / "none")],
                          capture_output=True, text=True)
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
 

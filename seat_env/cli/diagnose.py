@@ -1,16 +1,13 @@
 """``seat-env diagnose``: the command-line face of :func:`seat_env.diagnosis.run_diagnosis`.
 
 ``cmd_diagnose`` raises :class:`~seat_env.errors.InputError` on bad input like
-the other command handlers; :func:`seat_env.cli.main` (or :func:`main` here, the
-same loop for ``python -m seat_env.diagnosis``) turns it into one line on
-stderr and exit code 2.
+the other command handlers; :func:`seat_env.cli.main.main` turns it into one
+line on stderr and exit code 2.
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
-from typing import Sequence
 
 from ..errors import InputError
 
@@ -114,24 +111,6 @@ def format_result(result: dict) -> str:
     lines.append(f"(time {result['timing']['total_s']:.1f} s)")
     return "\n".join(lines)
 
-
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="seat-env")
-    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
-    sub.required = True
-    add_parser(sub)
-    return ap
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``seat-env diagnose`` on its own (``python -m seat_env.diagnosis diagnose ...``), with the
-    project's error convention: one line on stderr and exit 2 for bad input."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] != "diagnose":
-        argv = ["diagnose"] + argv
-    from .runner import run_command
-
-    return run_command(build_parser().parse_args(argv))
 
 
 #: The command's handler under the name every command module uses.
