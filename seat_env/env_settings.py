@@ -23,7 +23,8 @@ from .errors import InputError
 from .excitation import PAPER_BAND_HZ, white_noise_batch
 from .filters import highpass_pole
 from .memory import check_memory
-from .params import PlantParams, check_effect_ranges, load_params
+from .params import PlantParams
+from .presets import check_effect_ranges, load_params
 from .plant import kernel as K
 from .plant.effects import apply_effects
 from .randomize import Randomization

@@ -156,20 +156,3 @@ class PlantParams:
 MAX_DELAY_S = 0.5
 
 FIELD_NAMES = frozenset(f.name for f in fields(PlantParams))
-
-
-#: Names that moved to :mod:`seat_env.presets` (loading and saving plant files).
-#: Still importable from here for the modules not yet updated; the import cycle
-#: this shim makes (params -> presets -> params) is a known import-linter
-#: exception, removed with the shim.
-_MOVED_TO_PRESETS = {"preset_path": "preset_path", "params_from_mapping": "params_from_mapping",
-                     "check_effect_ranges": "check_effect_ranges", "load_params": "load_params",
-                     "save_params": "save_params", "_yaml_float": "yaml_float"}
-
-
-def __getattr__(name: str):
-    if name in _MOVED_TO_PRESETS:
-        from . import presets
-
-        return getattr(presets, _MOVED_TO_PRESETS[name])
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

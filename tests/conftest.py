@@ -74,7 +74,7 @@ def shared_path(*parts: str) -> Path:
 
 @pytest.fixture(scope="session")
 def paper():
-    from seat_env.params import load_params
+    from seat_env.presets import load_params
 
     return load_params("paper")
 

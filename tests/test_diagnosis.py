@@ -20,7 +20,7 @@ from seat_env.diagnosis.runs_study import self_split
 from seat_env.diagnosis.summary import read_table
 from seat_env.errors import InputError
 from seat_env.excitation import white_noise
-from seat_env.params import load_params
+from seat_env.presets import load_params
 from seat_env.runs import read_run, write_run
 from seat_env.simulate import Controller, replay_arrays, simulate
 

@@ -76,7 +76,7 @@ import pytest
 
 from seat_env.diagnosis import fit, gap, run_diagnosis
 from seat_env.excitation import white_noise
-from seat_env.params import load_params
+from seat_env.presets import load_params
 from seat_env.plant.effects import EFFECTS, apply_effects
 from seat_env.runs import write_run
 from seat_env.simulate import Controller, replay_arrays, simulate

@@ -10,7 +10,8 @@ import pytest
 from conftest import run_cli
 from seat_env.diagnosis import fit, gap, run_diagnosis
 from seat_env.excitation import white_noise
-from seat_env.params import NOMINAL_KEYS, load_params
+from seat_env.params import NOMINAL_KEYS
+from seat_env.presets import load_params
 from seat_env.plant.effects import apply_effects
 from seat_env.runs import write_run
 from seat_env.simulate import Controller, simulate

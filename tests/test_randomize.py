@@ -5,7 +5,7 @@ import pytest
 
 from seat_env.env import SeatSuspensionEnv
 from seat_env.errors import InputError
-from seat_env.params import load_params
+from seat_env.presets import load_params
 from seat_env.randomize import Randomization
 
 SPEC = {"control_delay.delay_s": [0.0, 0.08], "human_body": {"body_mass_ratio": [0.0, 0.7]}, "x_stop": [0.9, 1.4],

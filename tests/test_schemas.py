@@ -86,7 +86,7 @@ def test_a_simulated_runs_sidecar_and_its_replay_follow_the_schema(simulated_run
     assert_valid(json.loads(simulated_run.with_suffix(".json").read_text()), "run-sidecar")
     assert main(["replay", str(simulated_run.with_suffix(".csv")), "--out", str(tmp_path)]) == 0
     assert_valid(json.loads((tmp_path / "r.json").read_text()), "run-sidecar")
-    from seat_env.params import load_params
+    from seat_env.presets import load_params
     from seat_env.simulate import Controller
 
     for ctrl in (Controller("constant", u=2.0), Controller("guard")):        # the other controller kinds
@@ -145,7 +145,7 @@ def test_plant_schema_holds_exactly_the_codes_keys_and_effect_ranges():
 
 def test_presets_written_plant_files_and_the_diagnosis_export_follow_the_schema(tmp_path):
     from seat_env.config import read_yaml
-    from seat_env.params import load_params, save_params
+    from seat_env.presets import load_params, save_params
     from seat_env.plant.effects import apply_effects
 
     for preset in ("paper", "passive"):
@@ -161,7 +161,7 @@ def test_presets_written_plant_files_and_the_diagnosis_export_follow_the_schema(
 
 def test_plant_files_the_reader_refuses_break_the_schema_too():
     from seat_env.errors import InputError
-    from seat_env.params import load_params, params_from_mapping
+    from seat_env.presets import load_params, params_from_mapping
 
     good = load_params("paper").to_dict(nominal_only=True)
     missing = {k: v for k, v in good.items() if k != "x_stop"}
@@ -183,7 +183,7 @@ def diagnosis_docs(tmp_path_factory):
     """The smallest diagnoses: nominal runs (nothing to find) and a table (one candidate)."""
     from seat_env.diagnosis import fit, run_diagnosis
     from seat_env.excitation import white_noise
-    from seat_env.params import load_params
+    from seat_env.presets import load_params
     from seat_env.runs import RunWarning, write_run
     from seat_env.simulate import Controller, simulate
 
@@ -217,7 +217,7 @@ def test_a_diagnosis_that_finds_a_delay_follows_the_schema(tmp_path):
     """Runs with a 50 ms control delay: the verdict holds an accepted effect component (~30 s)."""
     from seat_env.diagnosis import fit, run_diagnosis
     from seat_env.excitation import white_noise
-    from seat_env.params import load_params
+    from seat_env.presets import load_params
     from seat_env.runs import write_run
     from seat_env.simulate import Controller, simulate
 
@@ -284,7 +284,7 @@ def test_benchmark_paper_json_follows_the_schema(tmp_path):
 def test_benchmark_controllers_and_robustness_json_follow_the_schemas():
     from seat_env.benchmark.controllers import run_controller_benchmark
     from seat_env.benchmark.robustness import plants_from, run_robustness
-    from seat_env.params import load_params
+    from seat_env.presets import load_params
 
     quick = dict(seeds=[31001], duration_s=4.0, loads=(55.0,), rms_values=(1.36,), progress=False)
     front = as_json(run_controller_benchmark(**quick))

@@ -18,7 +18,8 @@ import numpy as np
 
 from .. import metrics
 from ..excitation import white_noise_batch
-from ..params import PlantParams, load_params
+from ..params import PlantParams
+from ..presets import load_params
 from ..plant import kernel as K
 from ..progress import Progress
 from ..plant.effects import EFFECTS, apply_effects

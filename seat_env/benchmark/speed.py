@@ -64,7 +64,7 @@ def env_step_rates(rounds: int, window_s: float) -> dict:
 
 def kernel_rate(window_s: float) -> float:
     """Bare-kernel RK4 plant steps per second (one plant, one core)."""
-    from ..params import load_params
+    from ..presets import load_params
     from ..plant import kernel as K
 
     P = K.pack(load_params("paper"), 55.0)
@@ -84,7 +84,7 @@ def kernel_rate(window_s: float) -> float:
 def replay_time(repeats: int) -> dict:
     """Time to replay a 60 s run at 1 kHz (open loop, recorded u), after warm-up."""
     from ..excitation import white_noise
-    from ..params import load_params
+    from ..presets import load_params
     from ..simulate import Controller, replay, simulate
 
     params = load_params("paper")
@@ -155,7 +155,7 @@ def _native_stepper(n: int) -> tuple[Callable[[], int], Callable[[], int], int]:
 
 def _bare_batched(n: int) -> Callable[[], int]:
     """A window of the bare batched RK4 kernel on ``n`` plants, warmed up."""
-    from ..params import load_params
+    from ..presets import load_params
     from ..plant import kernel as K
 
     P = np.tile(K.pack(load_params("paper"), 55.0), (n, 1))
