@@ -32,6 +32,8 @@ nav:
       - The plant model: plant-model.md
       - Commands: commands.md
       - Bad input, outputs and memory: behaviour.md
+      - Sweeps on Ray: sweeps-on-ray.md
+      - Performance notes: performance-notes.md
   - Formats (contracts):
       - Overview: formats/index.md
       - Measured runs: formats/measured-runs.md
@@ -39,6 +41,7 @@ nav:
       - Diagnosis JSON: formats/diagnosis.md
       - policy.json (export): formats/policy-json.md
       - Sweep results: formats/sweep-results.md
+      - Sensors file (measurement chain): formats/sensor-chain.md
       - Benchmark and evaluate JSON: formats/benchmark-json.md
   - Measured results:
       - Overview: results/index.md
@@ -48,23 +51,17 @@ nav:
       - Robustness: results/robustness.md
       - Sweep seed study: results/sweep-seed-study.md
       - Diagnosis: results/diagnosis-results.md
+      - Diagnosis detection rates: diagnosis-benchmark.md
       - "Worked example: report.md": diagnosis-example/report.md
       - Damper identification: results/damper-fit.md
       - Speed: results/speed.md
+      - Training speed: training-speed.md
   - API reference: api.md
   - Changelog: changelog.md
 
 # The griffe extension of the API reference is code, not a page.
 exclude_docs: |
   /_griffe/
-
-# Pages other engineers add on their branches; the lead puts them into the nav on merge.
-not_in_nav: |
-  /formats/sensor-chain.md
-  /diagnosis-benchmark.md
-  /sweeps-on-ray.md
-  /performance-notes.md
-  /training-speed.md
 
 validation:
   omitted_files: warn
