@@ -15,7 +15,8 @@ import pytest
 
 from seat_env import metrics
 from seat_env.diagnosis import fit, gap, noise, run_diagnosis, where
-from seat_env.cli.diagnose import add_parser, cmd_diagnose, main
+from seat_env.cli.diagnose import add_parser, cmd_diagnose
+from seat_env.cli.main import main
 from seat_env.diagnosis.runs_study import self_split
 from seat_env.diagnosis.summary import read_table
 from seat_env.errors import InputError
@@ -240,7 +241,7 @@ def good_runs(tmp_path_factory, params):
 
 
 def _refused(argv, capsys, must_contain: str, written: list[Path] = ()):
-    code = main(argv)
+    code = main(["diagnose", *argv])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2
     errors = [ln for ln in err if ln.startswith("seat-env: error:")]

@@ -349,7 +349,7 @@ def diagnose(table, nominal: PlantParams, holdout, singles, progress: bool, work
     the input block), the report's plot data and the search result."""
     from . import search as searchmod
     from . import verdict as verdictmod
-    from .words import ctrl_words, r, round_params, round_tree, sig
+    from .words import r
 
     t0 = time.perf_counter()
     rows = read_table(table)
@@ -368,10 +368,31 @@ def diagnose(table, nominal: PlantParams, holdout, singles, progress: bool, work
     best = res.best
     final_params = best.params(nominal, len(study.problems) - 1) if best is not None else nominal
     e_nom = db_errors(study.nom_mean, rows)
-    sig_all = study.sig_all
-    floor_all = summary_gap(sig_all)
+    floor_all = summary_gap(study.sig_all)
+    per_row = _per_row_docs(study, rows, e_nom)
+    holdout_rows = _holdout_docs(study, res)
+    result = {
+        "where": _where_doc(study, rows, e_nom, floor_all), "candidates": _candidate_docs(study, res, rows),
+        "verdict": verdict,
+        "steps": [[{"model": f.label, "holdout_gap_db": r(f.score.crit), "passed": bool(ok)} for f, ok in step]
+                  for step in res.steps],
+        "holdout": holdout_rows,
+        "augmented_effect": "+".join(c.label for c in best.model) if best is not None else "none",
+        "holdout_method": method, "holdout_runs": [x.name for x in study.held], "fit_runs": [x.name for x in rows],
+        "gap": _gap_doc(e_nom, floor_all, per_row), **_method_docs(res, floor_all, budget, workers),
+        "timing": {"fit_s": r(t_fit, 2), "diagnosis_s": r(time.perf_counter() - t0, 2)},
+    }
+    plots = {"kind": "table", "best": result["augmented_effect"], "rows": holdout_rows,
+             "candidates": {f.label: f.score.detail[0].tolist()          # the three best single candidates
+                            for f in sorted(res.singles, key=lambda f: (f.score.crit, f.label))[:3]}}
+    return result, plots, (res, study, final_params)
 
-    # ---- where: by intensity, controller and criterion
+
+def _where_doc(study: "TableStudy", rows: Sequence[Row], e_nom: np.ndarray, floor_all: float) -> dict:
+    """Where the model and the table disagree: by intensity, controller and criterion."""
+    from .words import ctrl_words, r, round_tree
+
+    sig_all = study.sig_all
     row_gap = np.sqrt(np.mean(e_nom ** 2, axis=1))
     row_floor = np.sqrt(np.mean(sig_all ** 2, axis=1))
     excess = row_gap - row_floor
@@ -394,14 +415,19 @@ def diagnose(table, nominal: PlantParams, holdout, singles, progress: bool, work
              f"floor of {floor_all:.2f} dB; beyond its own noise: {criterion})")
     if summary_gap(e_nom) <= floor_all:
         words += "; the summary gap is within what the noise explains"
-    where_doc = {"band_hz": None, "runs": worst, "controller": ctrl, "time_s": None, "summary": words,
-                 "rms_ms2": [rms_sel[0], rms_sel[-1]], "criterion": criterion,
-                 "criterion_z": {"tfe": r(z[0]), "s_tx": r(z[1])}, "controller_groups": round_tree(groups)}
+    return {"band_hz": None, "runs": worst, "controller": ctrl, "time_s": None, "summary": words,
+            "rms_ms2": [rms_sel[0], rms_sel[-1]], "criterion": criterion,
+            "criterion_z": {"tfe": r(z[0]), "s_tx": r(z[1])}, "controller_groups": round_tree(groups)}
+
+
+def _candidate_docs(study: "TableStudy", res, rows: Sequence[Row]) -> list[dict]:
+    """One document per single candidate, best first."""
+    from .words import r, round_params, sig
 
     cands = []
     for f in sorted(res.singles, key=lambda f: (f.score.crit, f.label)):
         c, fin = f.model[0], f.final
-        fm, _ = row_criteria(f.params(nominal, len(f.fits) - 1), rows)
+        fm, _ = row_criteria(f.params(study.nominal, len(f.fits) - 1), rows)
         doc = {"effect": c.label, "kind": c.kind, "params": round_params(fin["params"]),
                "fit_gap_db": r(summary_gap(db_errors(fm, rows))), "holdout_gap_db": r(f.score.crit),
                "params_sd": {k: sig(v) for k, v in fin["sd"].items()}, "at_bound": fin["at_bound"],
@@ -409,39 +435,56 @@ def diagnose(table, nominal: PlantParams, holdout, singles, progress: bool, work
         if study.has_final:
             doc["fold_params"] = [round_params(x["params"]) for x in f.fits[:-1]]
         cands.append(doc)
-    steps = [[{"model": f.label, "holdout_gap_db": r(f.score.crit), "passed": bool(ok)} for f, ok in step]
-             for step in res.steps]
-    fin_score = best.score if best is not None else res.nominal
+    return cands
+
+
+def _holdout_docs(study: "TableStudy", res) -> list[dict]:
+    """The held-out rows: measured, nominal and augmented criteria and gaps."""
+    from .words import r
+
+    fin_score = res.best.score if res.best is not None else res.nominal
     h_nom, h_aug = res.nominal.detail[0], fin_score.detail[0]
-    holdout_rows = []
-    for i, x in enumerate(study.held):
-        holdout_rows.append({"run": x.name, "measured": {"tfe": x.tfe, "s_tx_mm": x.s_tx_mm},
-                             "nominal": {"tfe": r(h_nom[i, 0]), "s_tx_mm": r(h_nom[i, 1], 2)},
-                             "augmented": {"tfe": r(h_aug[i, 0]), "s_tx_mm": r(h_aug[i, 1], 2)},
-                             "rms_ms2": x.rms_ms2, "load_kg": x.load_kg, "controller": x.controller,
-                             "gap_nominal_db": r(summary_gap(res.nominal.err_db[i])),
-                             "gap_augmented_db": r(summary_gap(fin_score.err_db[i]))})
-    per_row = []
-    for i, x in enumerate(rows):
-        per_row.append({"run": x.name, "controller": x.controller, "load_kg": x.load_kg, "rms_ms2": x.rms_ms2,
-                        "measured": {"tfe": x.tfe, "s_tx_mm": x.s_tx_mm},
-                        "nominal": {"tfe": r(study.nom_mean[i, 0]), "s_tx_mm": r(study.nom_mean[i, 1], 2)},
-                        "nominal_sd": {"tfe": r(study.nom_sd[i, 0]), "s_tx_mm": r(study.nom_sd[i, 1], 2)},
-                        "tfe_err": r(study.nom_mean[i, 0] / x.tfe - 1.0),
-                        "s_tx_err": r(study.nom_mean[i, 1] / x.s_tx_mm - 1.0),
-                        "error_db": {"tfe": r(e_nom[i, 0]), "s_tx": r(e_nom[i, 1])},
-                        "noise_db": {"tfe": r(sig_all[i, 0]), "s_tx": r(sig_all[i, 1])}})
-    result = {
-        "where": where_doc, "candidates": cands, "verdict": verdict, "steps": steps, "holdout": holdout_rows,
-        "augmented_effect": "+".join(c.label for c in best.model) if best is not None else "none",
-        "holdout_method": method, "holdout_runs": [x.name for x in study.held], "fit_runs": [x.name for x in rows],
-        "gap": {"definition": "summary gap: RMS over rows and both criteria (TFE, s_tx) of 20 log10(model/measured); "
-                              f"model = mean over seeds {list(SEEDS)} of {DURATION_S:g} s closed-loop runs of band-limited "
-                              "white noise 0.5-10 Hz at the row's RMS (benchmark setup)",
-                "gap_db": r(summary_gap(e_nom)), "noise_floor_db": r(floor_all),
-                "tfe_err_mean_abs": r(float(np.mean([abs(x["tfe_err"]) for x in per_row]))),
-                "s_tx_err_mean_abs": r(float(np.mean([abs(x["s_tx_err"]) for x in per_row]))),
-                "rows": per_row},
+    return [{"run": x.name, "measured": {"tfe": x.tfe, "s_tx_mm": x.s_tx_mm},
+             "nominal": {"tfe": r(h_nom[i, 0]), "s_tx_mm": r(h_nom[i, 1], 2)},
+             "augmented": {"tfe": r(h_aug[i, 0]), "s_tx_mm": r(h_aug[i, 1], 2)},
+             "rms_ms2": x.rms_ms2, "load_kg": x.load_kg, "controller": x.controller,
+             "gap_nominal_db": r(summary_gap(res.nominal.err_db[i])),
+             "gap_augmented_db": r(summary_gap(fin_score.err_db[i]))} for i, x in enumerate(study.held)]
+
+
+def _per_row_docs(study: "TableStudy", rows: Sequence[Row], e_nom: np.ndarray) -> list[dict]:
+    """The fit rows: measured and nominal criteria, errors and noise."""
+    from .words import r
+
+    sig_all = study.sig_all
+    return [{"run": x.name, "controller": x.controller, "load_kg": x.load_kg, "rms_ms2": x.rms_ms2,
+             "measured": {"tfe": x.tfe, "s_tx_mm": x.s_tx_mm},
+             "nominal": {"tfe": r(study.nom_mean[i, 0]), "s_tx_mm": r(study.nom_mean[i, 1], 2)},
+             "nominal_sd": {"tfe": r(study.nom_sd[i, 0]), "s_tx_mm": r(study.nom_sd[i, 1], 2)},
+             "tfe_err": r(study.nom_mean[i, 0] / x.tfe - 1.0),
+             "s_tx_err": r(study.nom_mean[i, 1] / x.s_tx_mm - 1.0),
+             "error_db": {"tfe": r(e_nom[i, 0]), "s_tx": r(e_nom[i, 1])},
+             "noise_db": {"tfe": r(sig_all[i, 0]), "s_tx": r(sig_all[i, 1])}} for i, x in enumerate(rows)]
+
+
+def _gap_doc(e_nom: np.ndarray, floor_all: float, per_row: list[dict]) -> dict:
+    """The summary gap of the nominal model over the fit rows and how it is defined."""
+    from .words import r
+
+    return {"definition": "summary gap: RMS over rows and both criteria (TFE, s_tx) of 20 log10(model/measured); "
+                          f"model = mean over seeds {list(SEEDS)} of {DURATION_S:g} s closed-loop runs of band-limited "
+                          "white noise 0.5-10 Hz at the row's RMS (benchmark setup)",
+            "gap_db": r(summary_gap(e_nom)), "noise_floor_db": r(floor_all),
+            "tfe_err_mean_abs": r(float(np.mean([abs(x["tfe_err"]) for x in per_row]))),
+            "s_tx_err_mean_abs": r(float(np.mean([abs(x["s_tx_err"]) for x in per_row]))),
+            "rows": per_row}
+
+
+def _method_docs(res, floor_all: float, budget, workers) -> dict:
+    """The noise model and the fit method of a table diagnosis."""
+    from .words import r
+
+    return {
         "noise": {"method": "sigma per row and criterion = 8.69 sqrt(sd^2 (1 + 1/n_seeds) + step^2/12 + (tol value)^2) "
                             "/ value, sd the seed-to-seed SD of one simulated run (a measurement is one run), step the "
                             "table's rounding, tol a 2 % transducer tolerance; floor = RMS of sigma",
@@ -452,13 +495,8 @@ def diagnose(table, nominal: PlantParams, holdout, singles, progress: bool, work
                 "search": "single candidates, then compound models refitted together (at most 3 components); each "
                           "fit: start design, then least_squares (trf, bounded) on the rows' dB errors divided by "
                           "their noise sigma (ranking and verdict use the unweighted summary gap)",
-                "workers": fitmod.default_workers() if workers is None else int(workers)},
-        "timing": {"fit_s": r(t_fit, 2), "diagnosis_s": r(time.perf_counter() - t0, 2)},
-    }
-    plots = {"kind": "table", "best": result["augmented_effect"], "rows": holdout_rows,
-             "candidates": {f.label: f.score.detail[0].tolist()          # the three best single candidates
-                            for f in sorted(res.singles, key=lambda f: (f.score.crit, f.label))[:3]}}
-    return result, plots, (res, study, final_params)
+                "workers": fitmod.default_workers() if workers is None else int(workers)}}
+
 
 def _difference_sd(e0: np.ndarray, e1: np.ndarray, sig_meas: np.ndarray, n: int = 4000) -> float:
     """SD of gap(e0) - gap(e1) when the measured values scatter by ``sig_meas`` (dB)."""
