@@ -42,6 +42,7 @@ def write_report(result: dict, plots: dict, out_dir) -> Path:
 # ------------------------------------------------------------------ figures
 
 def _figures(result: dict, plots: dict, d: Path) -> list[tuple[str, str]]:
+    """Write the report's figures into ``d``: (file name, caption) of each."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -49,81 +50,109 @@ def _figures(result: dict, plots: dict, d: Path) -> list[tuple[str, str]]:
 
     figs: list[tuple[str, str]] = []
     if plots.get("kind") == "runs":
-        held = plots["held"][:4]
-        best = plots["best"]
-        n = len(held)
-        fig, axes = plt.subplots(n, 1, figsize=(7, 2.6 * n), squeeze=False)
-        for ax, i in zip(axes[:, 0], range(n)):
-            rd = held[i]
-            sel = rd.excited & (rd.f >= 0.4) & (rd.f <= 11.5)
-            ax.semilogx(rd.f[sel], 20 * np.log10(rd.Tm[sel]), "k-", lw=1.5, label="measured")
-            ax.semilogx(rd.f[sel], 20 * np.log10(plots["held_T"]["nominal"][i][sel]), "C0--", label="nominal")
-            ax.semilogx(rd.f[sel], 20 * np.log10(plots["held_T"]["augmented"][i][sel]), "C3-", lw=1,
-                        label=f"+ {best}")
-            ax.set_ylabel("|T| dB")
-            ax.set_title(f"{rd.name} ({rd.controller}, {rd.load_kg:g} kg, {rd.rms_base:.2f} m/s²)", fontsize=9)
-            ax.grid(True, which="both", alpha=0.3)
-        axes[0, 0].legend(fontsize=8)
-        axes[-1, 0].set_xlabel("frequency, Hz")
-        _save(plt, fig, d, "transmissibility.png",
-              "Held-out runs: transmissibility, measured vs nominal vs augmented", figs)
-
-        fig, axes = plt.subplots(n, 1, figsize=(7, 2.6 * n), squeeze=False)
-        for ax, i in zip(axes[:, 0], range(n)):
-            rd = held[i]
-            for sig, style, lab in ((rd.a_seat, "k-", "measured"),
-                                    (plots["held_recs"]["nominal"][i][:, K.TRAJECTORY.a_seat], "C0--", "nominal"),
-                                    (plots["held_recs"]["augmented"][i][:, K.TRAJECTORY.a_seat], "C3-", f"+ {best}")):
-                f, p = metrics.psd(sig, rd.fs, seg_s=gap.SEG_S)
-                sel = (f >= 0.4) & (f <= 20)
-                ax.loglog(f[sel], p[sel], style, lw=1, label=lab)
-            ax.set_ylabel("PSD (m/s²)²/Hz")
-            ax.set_title(f"{rd.name}: seat acceleration", fontsize=9)
-            ax.grid(True, which="both", alpha=0.3)
-        axes[0, 0].legend(fontsize=8)
-        axes[-1, 0].set_xlabel("frequency, Hz")
-        _save(plt, fig, d, "psd.png", "Held-out runs: seat-acceleration PSD", figs)
-
-        bands = result["gap"]["bands"]
-        x = np.arange(len(bands["centres_hz"]))
-        fig, ax = plt.subplots(figsize=(7.5, 3.2))
-        w = 0.27
-        ax.bar(x - w, _nan(bands["holdout_nominal_db"]), w, label="nominal")
-        ax.bar(x, _nan(bands["holdout_best_db"]), w, label=f"+ {best}", color="C3")
-        ax.bar(x + w, _nan(bands["holdout_floor_db"]), w, label="noise floor", color="0.6")
-        ax.set_xticks(x, [f"{c:g}" for c in bands["centres_hz"]], fontsize=8)
-        ax.set_xlabel("one-third-octave band centre, Hz")
-        ax.set_ylabel("mean |dB error|")
-        ax.set_title("gap per band, held-out runs", fontsize=10)
-        ax.legend(fontsize=8)
-        _save(plt, fig, d, "gap_bands.png",
-              "Gap per band on held-out runs: nominal vs accepted model vs noise floor", figs)
+        _transmissibility_figure(plt, plots, d, figs)
+        _psd_figure(plt, plots, d, figs)
+        _band_figure(plt, result, plots["best"], d, figs)
     elif plots.get("kind") == "table":
-        rows = plots["rows"]
-        fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
-        keys = sorted({(r["controller"], r["load_kg"]) for r in rows})
-        for j, crit in enumerate(("tfe", "s_tx_mm")):
-            ax = axes[j]
-            for c_i, key in enumerate(keys):
-                sel = sorted([r for r in rows if (r["controller"], r["load_kg"]) == key], key=lambda r: r["rms_ms2"])
-                xs = [r["rms_ms2"] for r in sel]
-                lab = f"{key[0]} {key[1]:g} kg"
-                ax.plot(xs, [r["measured"][crit] for r in sel], "ko-", label=f"measured {lab}")
-                ax.plot(xs, [r["nominal"][crit] for r in sel], "C0s--", label=f"nominal {lab}")
-                ax.plot(xs, [r["augmented"][crit] for r in sel], "C3^-", label=f"+ {plots['best']} {lab}")
-                idx = [rows.index(r) for r in sel]
-                for k, (e, pred) in enumerate(sorted(plots.get("candidates", {}).items())):
-                    if e == plots["best"]:
-                        continue
-                    ax.plot(xs, [pred[i][j] for i in idx], ":", color=f"C{4 + k}", lw=1,
-                            label=f"+ {e}" if c_i == 0 else None)
-            ax.set_xlabel("base RMS, m/s²")
-            ax.set_ylabel("TFE" if crit == "tfe" else "s_tx, mm")
-            ax.grid(True, alpha=0.3)
-        axes[0].legend(fontsize=7)
-        _save(plt, fig, d, "criteria.png",
-              "Criteria per row: measured vs nominal vs augmented (held-out predictions)", figs)
+        _criteria_figure(plt, plots, d, figs)
+    _ranking_figure(plt, result, d, figs)
+    return figs
 
+
+def _transmissibility_figure(plt, plots: dict, d: Path, figs: list) -> None:
+    """Held-out runs: |T| measured, nominal and augmented."""
+    held = plots["held"][:4]
+    best = plots["best"]
+    n = len(held)
+    fig, axes = plt.subplots(n, 1, figsize=(7, 2.6 * n), squeeze=False)
+    for ax, i in zip(axes[:, 0], range(n)):
+        rd = held[i]
+        sel = rd.excited & (rd.f >= 0.4) & (rd.f <= 11.5)
+        ax.semilogx(rd.f[sel], 20 * np.log10(rd.Tm[sel]), "k-", lw=1.5, label="measured")
+        ax.semilogx(rd.f[sel], 20 * np.log10(plots["held_T"]["nominal"][i][sel]), "C0--", label="nominal")
+        ax.semilogx(rd.f[sel], 20 * np.log10(plots["held_T"]["augmented"][i][sel]), "C3-", lw=1,
+                    label=f"+ {best}")
+        ax.set_ylabel("|T| dB")
+        ax.set_title(f"{rd.name} ({rd.controller}, {rd.load_kg:g} kg, {rd.rms_base:.2f} m/s²)", fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    axes[-1, 0].set_xlabel("frequency, Hz")
+    _save(plt, fig, d, "transmissibility.png",
+          "Held-out runs: transmissibility, measured vs nominal vs augmented", figs)
+
+
+
+def _psd_figure(plt, plots: dict, d: Path, figs: list) -> None:
+    """Held-out runs: the seat acceleration's PSD, measured, nominal and augmented."""
+    held, best = plots["held"][:4], plots["best"]
+    n = len(held)
+    fig, axes = plt.subplots(n, 1, figsize=(7, 2.6 * n), squeeze=False)
+    for ax, i in zip(axes[:, 0], range(n)):
+        rd = held[i]
+        for sig, style, lab in ((rd.a_seat, "k-", "measured"),
+                                (plots["held_recs"]["nominal"][i][:, K.TRAJECTORY.a_seat], "C0--", "nominal"),
+                                (plots["held_recs"]["augmented"][i][:, K.TRAJECTORY.a_seat], "C3-", f"+ {best}")):
+            f, p = metrics.psd(sig, rd.fs, seg_s=gap.SEG_S)
+            sel = (f >= 0.4) & (f <= 20)
+            ax.loglog(f[sel], p[sel], style, lw=1, label=lab)
+        ax.set_ylabel("PSD (m/s²)²/Hz")
+        ax.set_title(f"{rd.name}: seat acceleration", fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    axes[-1, 0].set_xlabel("frequency, Hz")
+    _save(plt, fig, d, "psd.png", "Held-out runs: seat-acceleration PSD", figs)
+
+
+
+def _band_figure(plt, result: dict, best: str, d: Path, figs: list) -> None:
+    """The gap per one-third-octave band on the held-out runs."""
+    bands = result["gap"]["bands"]
+    x = np.arange(len(bands["centres_hz"]))
+    fig, ax = plt.subplots(figsize=(7.5, 3.2))
+    w = 0.27
+    ax.bar(x - w, _nan(bands["holdout_nominal_db"]), w, label="nominal")
+    ax.bar(x, _nan(bands["holdout_best_db"]), w, label=f"+ {best}", color="C3")
+    ax.bar(x + w, _nan(bands["holdout_floor_db"]), w, label="noise floor", color="0.6")
+    ax.set_xticks(x, [f"{c:g}" for c in bands["centres_hz"]], fontsize=8)
+    ax.set_xlabel("one-third-octave band centre, Hz")
+    ax.set_ylabel("mean |dB error|")
+    ax.set_title("gap per band, held-out runs", fontsize=10)
+    ax.legend(fontsize=8)
+    _save(plt, fig, d, "gap_bands.png",
+          "Gap per band on held-out runs: nominal vs accepted model vs noise floor", figs)
+
+
+def _criteria_figure(plt, plots: dict, d: Path, figs: list) -> None:
+    """A table's rows: TFE and s_tx measured, nominal, augmented and the best other candidates."""
+    rows = plots["rows"]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    keys = sorted({(r["controller"], r["load_kg"]) for r in rows})
+    for j, crit in enumerate(("tfe", "s_tx_mm")):
+        ax = axes[j]
+        for c_i, key in enumerate(keys):
+            sel = sorted([r for r in rows if (r["controller"], r["load_kg"]) == key], key=lambda r: r["rms_ms2"])
+            xs = [r["rms_ms2"] for r in sel]
+            lab = f"{key[0]} {key[1]:g} kg"
+            ax.plot(xs, [r["measured"][crit] for r in sel], "ko-", label=f"measured {lab}")
+            ax.plot(xs, [r["nominal"][crit] for r in sel], "C0s--", label=f"nominal {lab}")
+            ax.plot(xs, [r["augmented"][crit] for r in sel], "C3^-", label=f"+ {plots['best']} {lab}")
+            idx = [rows.index(r) for r in sel]
+            for k, (e, pred) in enumerate(sorted(plots.get("candidates", {}).items())):
+                if e == plots["best"]:
+                    continue
+                ax.plot(xs, [pred[i][j] for i in idx], ":", color=f"C{4 + k}", lw=1,
+                        label=f"+ {e}" if c_i == 0 else None)
+        ax.set_xlabel("base RMS, m/s²")
+        ax.set_ylabel("TFE" if crit == "tfe" else "s_tx, mm")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7)
+    _save(plt, fig, d, "criteria.png",
+          "Criteria per row: measured vs nominal vs augmented (held-out predictions)", figs)
+
+
+
+def _ranking_figure(plt, result: dict, d: Path, figs: list) -> None:
+    """The single candidates ranked by their held-out gap."""
     cands = result["candidates"]
     v = result["verdict"]
     fig, ax = plt.subplots(figsize=(6.5, 0.45 * len(cands) + 1.4))
@@ -139,7 +168,6 @@ def _figures(result: dict, plots: dict, d: Path) -> list[tuple[str, str]]:
     ax.set_xlabel("held-out gap, dB")
     ax.legend(fontsize=7, loc="best", framealpha=0.6)
     _save(plt, fig, d, "ranking.png", "Single candidates ranked by held-out gap (red: accepted components)", figs)
-    return figs
 
 
 def _save(plt, fig, d, name: str, caption: str, figs: list) -> None:
