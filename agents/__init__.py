@@ -8,6 +8,8 @@ plant it controls.
 from .base import Agent, load_agent
 from .constant import ConstantVoltageAgent
 from .guard import StrokeGuardAgent
+from .laws import (ADDAgent, ClippedOptimalAgent, GroundhookAgent, HybridAgent, LawAgent, MPCAgent, SHADDAgent)
 from .skyhook import SkyHookAgent
 
-__all__ = ["Agent", "ConstantVoltageAgent", "SkyHookAgent", "StrokeGuardAgent", "load_agent"]
+__all__ = ["ADDAgent", "Agent", "ClippedOptimalAgent", "ConstantVoltageAgent", "GroundhookAgent", "HybridAgent",
+           "LawAgent", "MPCAgent", "SHADDAgent", "SkyHookAgent", "StrokeGuardAgent", "load_agent"]

@@ -33,8 +33,9 @@ class Agent:
 
 def load_agent(spec: str, params=None, **settings) -> Agent:
     """``constant``, ``skyhook``, ``guard`` (settings as keyword arguments, defaults
-    from the model preset ``params``), the path of an SB3 policy ``.zip`` or of a
-    folder written by ``seat-env export-policy``."""
+    from the model preset ``params``), a law of :mod:`agents.laws` (``add``, ``sh-add``,
+    ``groundhook``, ``hybrid``, ``lqg``, ``mpc``, settings as ``NAME:key=value,...``),
+    the path of an SB3 policy ``.zip`` or of a folder written by ``seat-env export-policy``."""
     from seat_env.params import load_params
 
     from .constant import ConstantVoltageAgent
@@ -51,6 +52,10 @@ def load_agent(spec: str, params=None, **settings) -> Agent:
         return StrokeGuardAgent.from_params(params, x_guard=settings.get("x_guard", 0.01),
                                             on_skyhook=settings.get("on_skyhook", False),
                                             g_sky=settings.get("g_sky"))
+    from .laws import AGENTS, law_agent
+
+    if spec.partition(":")[0] in AGENTS:
+        return law_agent(spec, params)
     path = Path(spec)
     if path.is_dir():
         from .policy import OnnxAgent
@@ -62,5 +67,5 @@ def load_agent(spec: str, params=None, **settings) -> Agent:
         from .policy import PolicyAgent
 
         return PolicyAgent.load(path)
-    raise InputError(f"unknown agent {spec!r} (use constant, skyhook, guard, a policy .zip or an exported "
-                     "policy folder)")
+    raise InputError(f"unknown agent {spec!r} (use constant, skyhook, guard, {', '.join(AGENTS)}, a policy .zip "
+                     "or an exported policy folder)")

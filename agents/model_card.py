@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 
@@ -28,54 +29,73 @@ def model_card(train_record: dict, front: dict, command: str, meta: dict, notes:
     ]
     if notes:
         lines.append(f"- **Selection**: {notes}")
-    lines += [
-        "",
-        f"## Evaluation (`seat-env benchmark controllers --policy {name}`)",
-        "",
-        f"Excitation seeds {front['seeds']} (never used in training), {front['duration_s']:g} s per "
-        f"evaluation, control at {front['control_hz']:g} Hz; the classical front is the lowest TFE of "
-        "constant voltages and sky-hook gains using no more stroke.",
-        "",
-        "| load kg | rms m/s² | policy TFE | policy s_tx mm | front TFE at that stroke | margin | "
-        "guard front | margin vs guards |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for p in front["points"]:
-        q = p["policy"]
-        f = f"{q['front_tfe']:.3f}" + (" (edge)" if q["front_extrapolated"] else "")
-        m = f"{q['margin']:+.3f}"
-        g = f"{q['guard_front_tfe']:.3f}" + (" (edge)" if q["guard_front_extrapolated"] else "")
-        mg = f"{q['margin_vs_guard']:+.3f}"
-        lines.append(f"| {p['load_kg']:g} | {p['rms_ms2']:.2f} | {q['tfe']:.3f} | {q['s_tx_mm']:.1f} | {f} | {m} | "
-                     f"{g} | {mg} |")
-    s = front["summary"]
-    lines += ["", f"Below the classical front by more than {front['win_margin']} at {s['points_below_front']} of "
-              f"{s['points']} points; worst margin {s['worst_margin']:+.3f}. Below the stroke-guard front at "
-              f"{s['points_below_guard_front']} of {s['points']} points (worst {s['worst_margin_vs_guard']:+.3f}).",
-              "(edge): the policy uses less stroke than every controller of that family; it is compared with the "
-              "one of least stroke, a conservative reading since the front only rises towards less stroke.", ""]
+    lines += [""] + evaluation_section(front, name)
     if robustness:
         lines += robustness_section(robustness, name)
     return "\n".join(lines)
 
 
+def _ci(est: dict) -> str:
+    lo, hi = est["ci"]
+    if lo is None or hi is None or not (math.isfinite(lo) and math.isfinite(hi)):
+        return f"{est['value']:+.3f} [—]"
+    return f"{est['value']:+.3f} [{lo:+.3f}, {hi:+.3f}]"
+
+
+def evaluation_section(front: dict, name: str) -> list[str]:
+    """Markdown: the policy's margins over the strongest causal front (the envelope of
+    every family), the classical and the guard fronts, with 95 % intervals."""
+    lines = [f"## Evaluation (`seat-env benchmark controllers --policy {name}`)", "",
+             f"Excitation seeds {front['seeds'][0]}-{front['seeds'][-1]} ({len(front['seeds'])}, never used in "
+             f"training), {front['duration_s']:g} s per evaluation, control at {front['control_hz']:g} Hz. A front is the "
+             "lowest mean TFE of a family's settings using no more mean stroke; the envelope is that of every causal "
+             "family (docs/baselines.md). Margins: front TFE at the policy's stroke minus its TFE (positive = below "
+             "the front), with 95 % bootstrap intervals over the seeds (paired).", "",
+             "| load kg | rms m/s² | policy TFE | policy s_tx mm | envelope at that stroke | margin vs envelope | "
+             "vs classical | vs guards | share of gap |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for p in front["points"]:
+        q = p["policy"]
+        m = q["margins"]
+        f = f"{m['envelope']['front_tfe']:.3f}" + (" (edge)" if m["envelope"]["extrapolated"] else "")
+        share = q.get("gap_share")
+        stxt = f"{share['value']:.0%}" if share and share["value"] is not None and math.isfinite(share["value"]) \
+            else "—"
+        lines.append(f"| {p['load_kg']:g} | {p['rms_ms2']:.2f} | {q['tfe']:.3f} | {q['s_tx_mm']:.1f} | {f} | "
+                     f"{_ci(m['envelope'])} | {_ci(m['classical'])} | {_ci(m['guard'])} | {stxt} |")
+    s = front["summary"]
+    e = s["envelope"]
+    lines += ["", f"Below the envelope with 95 % confidence at {e['points_below']} of {s['points']} points, above it "
+              f"with 95 % confidence at {e['points_above']} (worst margin {e['worst_margin']:+.3f}): "
+              + ("**meets** the bar" if s["meets_bar"] else "**fails** the bar")
+              + f" (below at >= {s['points'] - 1}, above at none). Against the classical front: below at "
+              f"{s['classical']['points_below']} of {s['points']}; against the guards: below at "
+              f"{s['guard']['points_below']}. Share of gap: the share of the distance from the classical front down "
+              "to the clairvoyant limit that the policy closes at its stroke.",
+              "(edge): the policy uses less stroke than every controller; it is compared with the one of least "
+              "stroke, a conservative reading since the front only rises towards less stroke.", ""]
+    return lines
+
+
 def robustness_section(result: dict, name: str) -> list[str]:
-    """Markdown: the margin over the front recomputed on each plant (``benchmark robustness``)."""
+    """Markdown: the margin over the envelope recomputed on each plant (``benchmark robustness``)."""
     rows = result["rows"]
     points = sorted({(r["load_kg"], r["rms_ms2"]) for r in rows})
     lines = [f"## Robustness (`seat-env benchmark robustness --policy {name}`)", "",
-             f"Excitation seeds {result['seeds']}, {result['duration_s']:g} s; the classical front is recomputed on "
-             "each plant; every controller reads the model preset, none the plant's truth.", "",
-             "| plant | " + " | ".join(f"{m:g} kg {r:.2f}" for m, r in points) + " | below front | worst | bar |",
+             f"Excitation seeds {result['seeds'][0]}-{result['seeds'][-1]} ({len(result['seeds'])}), "
+             f"{result['duration_s']:g} s; every causal family is recomputed on each plant; every controller reads the "
+             "model preset, none the plant's truth. Margin over the envelope [95 % CI].", "",
+             "| plant | " + " | ".join(f"{m:g} kg {r:.2f}" for m, r in points) + " | below | above | bar |",
              "|---|" + "---|" * (len(points) + 3)]
     for p in result["plants"]:
-        ms = {(r["load_kg"], r["rms_ms2"]): r["margin"] for r in rows if r["plant"] == p["plant"]}
-        lines.append(f"| {p['plant']} | " + " | ".join(f"{ms[pt]:+.3f}" for pt in points)
-                     + f" | {p['points_below_front']}/{p['points']} | {p['worst_margin']:+.3f} | "
+        ms = {(r["load_kg"], r["rms_ms2"]): r for r in rows if r["plant"] == p["plant"]}
+        lines.append(f"| {p['plant']} | " + " | ".join(_ci({"value": ms[pt]["margin"], "ci": ms[pt]["ci"]})
+                                                      for pt in points)
+                     + f" | {p['points_below_front']}/{p['points']} | {p['points_above_front']} | "
                      + ("meets" if p["meets_bar"] else "**fails**") + " |")
     ok = sum(p["meets_bar"] for p in result["plants"])
-    lines += ["", f"Bar: below the front by more than {result['win_margin']} at all points but one and nowhere above "
-              f"it by more than {result['loss_margin']}: met on {ok} of {len(result['plants'])} plants.", ""]
+    lines += ["", f"Bar: below the envelope with 95 % confidence at all points but one and above it with 95 % "
+              f"confidence at none: met on {ok} of {len(result['plants'])} plants.", ""]
     return lines
 
 

@@ -204,7 +204,7 @@ def cmd_benchmark(a: argparse.Namespace) -> int:
         if a.plot:
             check_target(a.plot, "--plot")
         result = run_controller_benchmark(policy=a.policy, plant=a.plant, seeds=a.seeds,
-                                          duration_s=a.duration, plot=a.plot)
+                                          duration_s=a.duration, plot=a.plot, limit=a.limit)
         print(format_front(result))
     if a.json:
         write_json(a.json, result)
@@ -381,14 +381,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("benchmark", help="paper tables, the controller front, robustness on other plants",
-                       description="paper: the model against Tables 2 and 3. controllers: the TFE-stroke front "
-                                   "of constant voltages, sky-hook gains, stroke guards and a policy. robustness: "
-                                   "a policy's margin over that front recomputed on other plants.")
+                       description="paper: the model against Tables 2 and 3. controllers: the TFE-stroke fronts "
+                                   "of every causal controller family, their envelope, the clairvoyant limit and a "
+                                   "policy's margins with 95 % intervals. robustness: a policy's margin over the "
+                                   "envelope recomputed on other plants.")
     p.add_argument("which", choices=("paper", "controllers", "robustness"))
     p.add_argument("--json", metavar="OUT")
     p.add_argument("--plant", default="paper")
     p.add_argument("--passive", default="passive", help="passive preset for table3-passive")
-    p.add_argument("--seeds", type=_seeds, help="excitation seeds, e.g. 101-105")
+    p.add_argument("--seeds", type=_seeds, help="excitation seeds, e.g. 101-105 (default: paper 101-105; "
+                   "controllers and robustness 31001-31008)")
     p.add_argument("--duration", type=_positive, help="seconds per run (default 120)")
     p.add_argument("--policy", help="(controllers, robustness) an SB3 policy .zip or an exported policy DIR; "
                    "(robustness) several, comma-separated, share the fronts")
@@ -396,12 +398,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plants", metavar="A.yaml,B.yaml", help="(robustness) plant files to test on, beside the nominal")
     p.add_argument("--effects", metavar="SPEC;SPEC", help="(robustness) one plant per effect spec "
                    "NAME:key=value,... (as simulate --effect); default: each catalogue effect at its typical value")
+    p.add_argument("--limit", choices=("cached", "compute", "off"), default="cached",
+                   help="(controllers) the clairvoyant limit: from the cache (the nominal plant's ships), computed "
+                        "and cached where missing (hours of CPU), or off")
     p.set_defaults(func=cmd_benchmark)
 
     p = sub.add_parser("evaluate", help="TFE, s_tx and reward of an agent",
                        description="Evaluate an agent on SeatSuspension-v0 at one load and several intensities.")
-    p.add_argument("--agent", required=True, help="constant | skyhook | guard | PATH.zip (SB3 policy) | "
-                                                  "DIR (seat-env export-policy)")
+    p.add_argument("--agent", required=True, help="constant | skyhook | guard | add | sh-add | groundhook | hybrid | "
+                                                  "lqg | mpc (settings: NAME:key=value,..., docs/baselines.md) | "
+                                                  "PATH.zip (SB3 policy) | DIR (seat-env export-policy)")
     p.add_argument("--u", type=_finite, help="voltage of --agent constant, V")
     p.add_argument("--g-sky", type=_non_negative, help="sky-hook gain, V s/m (default: the preset's)")
     p.add_argument("--x-guard", type=_positive, help="stroke-guard threshold, m")

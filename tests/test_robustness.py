@@ -12,14 +12,15 @@ from seat_env.plant.effects import EFFECTS
 from conftest import ROOT
 
 BEST = ROOT / "agents" / "pretrained" / "best.zip"
-QUICK = dict(seeds=[31001], duration_s=3.0, loads=(90.0,), rms_values=(1.36,), progress=False)
+QUICK = dict(seeds=[31001], duration_s=3.0, loads=(90.0,), rms_values=(1.36,), progress=False, limit="off")
 
 
 def _tfes(res):
-    return [c["tfe"] for p in res["points"] for c in p["classical"]]
+    return [c["tfe"] for p in res["points"] for c in p["controllers"]]
 
 
 def test_the_swept_controllers_read_the_model_not_the_plant(paper):
+    """Every family, the model-based ones included (they are designed on the preset)."""
     base = run_controller_benchmark(**QUICK)
     assert _tfes(run_controller_benchmark(truth=paper, **QUICK)) == _tfes(base)
     # g_sky is a controller setting: a plant file's own g_sky must change nothing
@@ -36,10 +37,17 @@ def test_default_plants_are_the_nominal_and_each_effect_at_its_typical_value(pap
     assert [p[2].delay_s for p in chosen] == [0.0, 0.04, 0.0] and chosen[2][2].k_mount == 3e4
 
 
-def test_verdict_is_the_issue_bar():
-    assert verdict([0.006] * 5 + [-0.009])["meets_bar"]
-    assert not verdict([0.006] * 5 + [-0.011])["meets_bar"]
-    assert not verdict([0.006] * 4 + [0.004, 0.003])["meets_bar"]
+def _est(value, lo, hi):
+    return {"value": value, "ci": [lo, hi]}
+
+
+def test_verdict_is_the_bar_with_confidence():
+    below, unsure, above = _est(0.02, 0.004, 0.03), _est(0.004, -0.002, 0.01), _est(-0.02, -0.03, -0.001)
+    assert verdict([below] * 5 + [unsure])["meets_bar"]
+    assert not verdict([below] * 5 + [above])["meets_bar"]
+    assert not verdict([below] * 4 + [unsure] * 2)["meets_bar"]
+    v = verdict([below] * 5 + [_est(0.01, None, None)])
+    assert v["points_below_front"] == 5 and v["worst_lower_bound"] is None
 
 
 @pytest.mark.skipif(not BEST.exists(), reason="no shipped policy in this checkout")
@@ -50,14 +58,16 @@ def test_benchmark_robustness_cli(tmp_path, capsys):
                  "--effects", "control_delay:delay_s=0.04", "--json", str(out), "--plot", str(png)]) == 0
     text = capsys.readouterr().out
     assert "nominal" in text and "control_delay delay_s=0.04" in text and text.count("bar:") == 2
+    assert "strongest causal front" in text
     first, second = json.loads(out.read_text())["results"]
     assert first["rows"] == second["rows"]          # the second policy on the shared fronts: the same margins
     data = first
     assert [p["plant"] for p in data["plants"]] == ["nominal", "control_delay delay_s=0.04"]
     assert len(data["rows"]) == 12 and png.stat().st_size > 5000
     row = data["rows"][0]
-    assert set(row) >= {"plant", "load_kg", "rms_ms2", "tfe", "s_tx_mm", "front_tfe", "margin"}
+    assert set(row) >= {"plant", "load_kg", "rms_ms2", "tfe", "s_tx_mm", "front_tfe", "margin", "ci", "margins"}
     assert row["margin"] == pytest.approx(row["front_tfe"] - row["tfe"])
+    assert row["ci"] == [None, None]                                 # one seed: no interval
     for argv, words in ((["--seeds", "1"], "needs --policy"),
                         (["--policy", str(BEST), "--effects", "warp:x=1"], "unknown effect")):
         assert main(["benchmark", "robustness", *argv, "--json", str(tmp_path / "x.json")]) == 2
@@ -68,14 +78,17 @@ def test_benchmark_robustness_cli(tmp_path, capsys):
 def test_model_card_has_the_robustness_table():
     from agents.model_card import robustness_section
 
-    rows = [{"plant": pl, "load_kg": m, "rms_ms2": r, "margin": 0.02 if pl == "nominal" else -0.02}
-            for pl in ("nominal", "control_delay delay_s=0.03") for m in (55.0, 90.0) for r in (1.02, 1.91)]
-    res = {"seeds": [41001], "duration_s": 60.0, "win_margin": 0.005, "loss_margin": 0.01, "rows": rows,
-           "plants": [{"plant": "nominal", **verdict([0.02] * 4)},
-                      {"plant": "control_delay delay_s=0.03", **verdict([-0.02] * 4)}]}
+    good, bad = _est(0.02, 0.01, 0.03), _est(-0.02, -0.03, -0.01)
+    rows = [{"plant": pl, "load_kg": m, "rms_ms2": r, **({"margin": e["value"], "ci": e["ci"]})}
+            for pl, e in (("nominal", good), ("control_delay delay_s=0.03", bad)) for m in (55.0, 90.0)
+            for r in (1.02, 1.91)]
+    res = {"seeds": [41001, 41008], "duration_s": 60.0, "rows": rows,
+           "plants": [{"plant": "nominal", **verdict([good] * 4)},
+                      {"plant": "control_delay delay_s=0.03", **verdict([bad] * 4)}]}
     text = "\n".join(robustness_section(res, "agents/pretrained/robust.zip"))
-    assert "| nominal | +0.020 | +0.020 | +0.020 | +0.020 | 4/4 | +0.020 | meets |" in text
-    assert "**fails**" in text and "met on 1 of 2 plants" in text
+    cell = "+0.020 [+0.010, +0.030]"
+    assert f"| nominal | {cell} | {cell} | {cell} | {cell} | 4/4 | 0 | meets |" in text
+    assert "| 0/4 | 4 | **fails** |" in text and "met on 1 of 2 plants" in text
 
 
 ROBUST = ROOT / "agents" / "pretrained" / "robust.zip"
@@ -83,7 +96,7 @@ ROBUST = ROOT / "agents" / "pretrained" / "robust.zip"
 
 @pytest.mark.skipif(not ROBUST.exists(), reason="no shipped robust policy in this checkout")
 def test_the_robust_policy_is_randomised_and_beats_the_front_with_a_delay(paper):
-    """The README's table in small: with a 40 ms delay, at 90 kg and 1.36 m/s^2 below the front
+    """The README's table in small: with a 40 ms delay, at 90 kg and 1.36 m/s^2 below the classical front
     recomputed on that plant (+0.031 over two 120 s seeds, +0.009 on this 30 s one)."""
     pytest.importorskip("stable_baselines3")
     from agents.policy import read_metadata
@@ -96,4 +109,4 @@ def test_the_robust_policy_is_randomised_and_beats_the_front_with_a_delay(paper)
     res = run_robustness(str(ROBUST), plants=plants, seeds=[31001], duration_s=30.0, loads=(90.0,),
                          rms_values=(1.36,), progress=False)
     (row,) = res["rows"]
-    assert row["plant"] == "control_delay delay_s=0.04" and row["margin"] > 0.0, row
+    assert row["plant"] == "control_delay delay_s=0.04" and row["margins"]["classical"]["value"] > 0.0, row

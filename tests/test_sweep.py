@@ -26,7 +26,7 @@ TINY = {"n_envs": 4, "hyper.n_steps": 256, "hyper.batch_size": 256, "eval.durati
 
 def tiny_config(tmp_path: Path, total: int, trials: int = 2, **extra) -> Path:
     cfg = {"algo": "ppo", "total_timesteps": total, "trials": trials, "set": TINY, "eval_every": 2048,
-           "validation": {"duration_s": 6.0}, **extra}
+           "validation": {"duration_s": 6.0, "seeds": [32001, 32002]}, **extra}
     p = tmp_path / "tiny.yaml"
     p.write_text(json.dumps(cfg))
     return p
@@ -149,7 +149,7 @@ def test_shipped_seed_study_config_is_the_ppo_setting_with_five_seeds():
 
     spec = load_spec("ppo-seeds")
     assert spec["trials"] == 5 and spec["algo"] == "ppo" and spec["space"] == {} and spec["set"] == {}
-    assert spec["validation"]["seeds"] == [32001, 32002] and spec["total_timesteps"] == 3_000_000
+    assert spec["validation"]["seeds"] == list(range(32001, 32009)) and spec["total_timesteps"] == 3_000_000
     assert check_against_training(spec)["total_timesteps"] == 3_000_000
     assert load_spec("ppo-seeds", trials=2, total_timesteps=5000)["trials"] == 2
 
@@ -167,7 +167,9 @@ def test_validation_scoring_matches_the_front_benchmark():
     for a, b in zip(mine["points"], ref["points"]):
         assert abs(a["policy"]["tfe"] - b["policy"]["tfe"]) < 1e-4
         assert abs(a["policy"]["s_tx_mm"] - b["policy"]["s_tx_mm"]) < 1e-4
-        assert abs(a["policy"]["margin"] - b["policy"]["margin"]) < 1e-4
+        for name, m in b["policy"]["margins"].items():
+            assert abs(a["policy"]["margins"][name]["value"] - m["value"]) < 1e-4
+            assert np.allclose(a["policy"]["margins"][name]["ci"], m["ci"], atol=2e-4)
     assert mine["summary"]["points"] == 2
 
 
@@ -219,7 +221,7 @@ def test_two_trial_sweep_end_to_end(tmp_path):
     from seat_env.sweep.validation import score
 
     scored = score(PolicyAgent.load(out / "best.zip"), json.loads((out / "front.json").read_text()))
-    assert np.isclose(scored["summary"]["worst_margin"], best["worst_margin"], atol=1e-9)
+    assert np.isclose(scored["summary"]["envelope"]["worst_margin"], best["worst_margin"], atol=1e-9)
 
 
 @pytest.mark.slow

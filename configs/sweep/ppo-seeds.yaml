@@ -9,11 +9,11 @@ set: {}                            # --set overrides of the training config, for
 space: {}                          # --set keys that vary: {grid: [..]}, {choice: [..]}, {uniform: [lo, hi]},
                                    # {loguniform: [lo, hi]} or {randint: [lo, hi]} (hi excluded)
 samples: 1                         # draws of the random entries of the space (each draw is one setting)
-metric: worst_margin               # worst margin against the classical front on the validation seeds
+metric: worst_margin               # worst margin against the strongest causal front on the validation seeds
 eval_every: 100000                 # timesteps between validation evaluations (each one reported and checkpointed)
 validation:                        # the front benchmark's criteria, on the validation excitation seeds
   plant: paper
-  seeds: [32001, 32002]
+  seeds: [32001, 32002, 32003, 32004, 32005, 32006, 32007, 32008]
   duration_s: 120.0
   loads: [55.0, 90.0]
   rms: [1.02, 1.36, 1.91]

@@ -1,13 +1,13 @@
-"""``seat-env benchmark robustness``: does a policy still beat the classical front on
-plants that are not the model it was trained on?
+"""``seat-env benchmark robustness``: does a policy still beat the strongest causal
+front on plants that are not the model it was trained on?
 
 For every plant (the nominal, each effect of the catalogue at its typical value,
-or the plants given) the classical front of :mod:`seat_env.benchmark.controllers`
-is recomputed *on that plant*, and the policy's margin over it at the six load x
-intensity points. Every controller, the swept classical ones and the policy,
-keeps reading the model preset: none knows the plant's truth. A plant meets the
-bar (issue 8) when the policy is below the front by more than 0.005 at all
-points but one and nowhere above it by more than 0.01.
+or the plants given) every causal family of :mod:`seat_env.benchmark.families` is
+recomputed *on that plant*, and the policy's margin over their envelope at the
+six load x intensity points, with 95 % intervals over seeds. Every controller,
+the swept ones and the policy, keeps reading the model preset: none knows the
+plant's truth. A plant meets the bar when the policy is below the envelope with
+95 % confidence at all points but one and above it with 95 % confidence nowhere.
 """
 
 from __future__ import annotations
@@ -20,10 +20,8 @@ import numpy as np
 
 from ..params import PlantParams, load_params
 from ..plant.effects import EFFECTS, apply_effects, parse_effect_spec
-from .controllers import FRONT_LOADS, FRONT_RMS, WIN_MARGIN, run_controller_benchmark
-
-#: A plant fails the bar if the policy is above the front by more than this anywhere.
-LOSS_MARGIN = 0.01
+from .front import FRONT_LOADS, FRONT_RMS, above, below, policy_seeds, policy_stats, run_front_benchmark
+from .intervals import finite
 
 
 def default_plants(model: PlantParams) -> list[tuple[str, dict, PlantParams]]:
@@ -66,8 +64,6 @@ def run_robustness(policy: str | Sequence[str], plant: str = "paper", plants: li
     costly part, are computed once per plant for all of them)."""
     from .._agents import agents_module
 
-    from .controllers import _episode_excitations, policy_point
-
     run_episode = agents_module("evaluate").run_episode
     policies = [policy] if isinstance(policy, (str, Path)) else list(policy)
     model = load_params(plant)
@@ -76,53 +72,73 @@ def run_robustness(policy: str | Sequence[str], plant: str = "paper", plants: li
     rows: list[list[dict]] = [[] for _ in agents]
     per_plant: list[list[dict]] = [[] for _ in agents]
     for label, spec, truth in plants:
-        res = run_controller_benchmark(plant=plant, seeds=seeds, duration_s=duration_s, loads=loads,
-                                       rms_values=rms_values, progress=False, truth=truth, agent=agents[0])
+        res = run_front_benchmark(plant=plant, seeds=seeds, duration_s=duration_s, loads=loads, rms_values=rms_values,
+                                  progress=False, truth=truth, agent=agents[0], limit="off")
         env_kwargs = {"plant": truth, "episode_s": res["duration_s"]}
-        exc, _ = _episode_excitations(env_kwargs, rms_values, res["seeds"]) if len(agents) > 1 else (None, None)
+        exc = None
+        if len(agents) > 1:
+            from .excitations import benchmark_excitations
+
+            exc, _ = benchmark_excitations(env_kwargs, rms_values, res["seeds"])
         for k, agent in enumerate(agents):
-            margins = []
+            ests = []
             for p in res["points"]:
-                q = p["policy"] if k == 0 else policy_point(agent, env_kwargs, exc[p["rms_ms2"]], p["load_kg"],
-                                                             res["seeds"], p["classical"], run_episode)
-                margins.append(q["margin"])
+                if k == 0:
+                    q = p["policy"]
+                else:
+                    t, s = policy_seeds(agent, env_kwargs, exc[p["rms_ms2"]], p["load_kg"], res["seeds"], run_episode)
+                    q = policy_stats(p, t, s)
+                e = q["margins"]["envelope"]
+                ests.append(e)
                 rows[k].append({"plant": label, "load_kg": p["load_kg"], "rms_ms2": p["rms_ms2"], "tfe": q["tfe"],
-                                "s_tx_mm": q["s_tx_mm"], "front_tfe": q["front_tfe"], "margin": q["margin"],
-                                "front_extrapolated": q["front_extrapolated"]})
-            per_plant[k].append({"plant": label, "spec": spec, **verdict(margins)})
+                                "s_tx_mm": q["s_tx_mm"], "tfe_seeds": q["tfe_seeds"], "s_tx_mm_seeds": q["s_tx_mm_seeds"],
+                                "front_tfe": e["front_tfe"], "margin": e["value"], "ci": e["ci"],
+                                "front_extrapolated": e["extrapolated"],
+                                "margins": {n: {"value": m["value"], "ci": m["ci"]} for n, m in q["margins"].items()}})
+            per_plant[k].append({"plant": label, "spec": spec, **verdict(ests)})
             if progress:
-                print(f"  {label}: {policies[k]}: worst margin {min(margins):+.3f}", file=sys.stderr, flush=True)
+                print(f"  {label}: {policies[k]}: worst margin {min(e['value'] for e in ests):+.3f}", file=sys.stderr,
+                      flush=True)
     out = [{"policy": str(p), "model": plant, "seeds": res["seeds"], "duration_s": res["duration_s"],
-            "control_hz": res["control_hz"], "win_margin": WIN_MARGIN, "loss_margin": LOSS_MARGIN,
+            "control_hz": res["control_hz"], "front": "envelope", "confidence": 0.95,
             "plants": per_plant[k], "rows": rows[k], "all_plants_meet_bar": all(x["meets_bar"] for x in per_plant[k])}
            for k, p in enumerate(policies)]
     return out[0] if isinstance(policy, (str, Path)) else {"results": out}
 
 
-def verdict(margins: Sequence[float]) -> dict[str, Any]:
-    below = sum(1 for m in margins if m > WIN_MARGIN)
-    worst = float(min(margins))
-    return {"points_below_front": below, "points": len(margins), "worst_margin": worst,
-            "meets_bar": below >= len(margins) - 1 and worst > -LOSS_MARGIN}
+def verdict(estimates: Sequence[dict]) -> dict[str, Any]:
+    """The bar on one plant from the margins' estimates ``{"value", "ci"}``: below the
+    envelope with 95 % confidence at all points but one, above it at none."""
+    n_below = sum(below(e) for e in estimates)
+    n_above = sum(above(e) for e in estimates)
+    lows = [e["ci"][0] for e in estimates]
+    return {"points_below_front": n_below, "points_above_front": n_above, "points": len(estimates),
+            "worst_margin": float(min(e["value"] for e in estimates)),
+            "worst_lower_bound": float(min(lows)) if all(finite(x) for x in lows) else None,
+            "meets_bar": n_below >= len(estimates) - 1 and n_above == 0}
+
+
+def _cell(r: dict) -> str:
+    lo, hi = r["ci"]
+    return f"{r['margin']:+.3f} [{lo:+.3f}, {hi:+.3f}]" if finite(lo) and finite(hi) else f"{r['margin']:+.3f} [—]"
 
 
 def format_robustness(result: dict) -> str:
     rows = result["rows"]
     points = sorted({(r["load_kg"], r["rms_ms2"]) for r in rows})
-    head = "  ".join(f"{m:g}kg/{r:.2f}" for m, r in points)
-    width = max(len(p["plant"]) for p in result["plants"])
-    lines = [f"policy {result['policy']}: margin over the classical front recomputed on each plant "
-             f"(seeds {result['seeds']}, {result['duration_s']:g} s; controllers read the model preset "
-             f"{result['model']!r})",
-             f"{'plant':<{width}}  {head}  below/{len(points)}  worst   bar"]
+    lines = [f"policy {result['policy']}: margin over the strongest causal front (every family) recomputed on each "
+             f"plant, 95 % CI over seeds {result['seeds'][0]}-{result['seeds'][-1]} ({len(result['seeds'])}), "
+             f"{result['duration_s']:g} s; controllers read the model preset {result['model']!r}", "",
+             "| plant | " + " | ".join(f"{m:g} kg {r:.2f}" for m, r in points) + " | below | above | bar |",
+             "|---|" + "---|" * (len(points) + 3)]
     for p in result["plants"]:
         ms = {(r["load_kg"], r["rms_ms2"]): r for r in rows if r["plant"] == p["plant"]}
-        cells = "  ".join(f"{ms[pt]['margin']:>+{len(f'{pt[0]:g}kg/{pt[1]:.2f}')}.3f}" for pt in points)
-        lines.append(f"{p['plant']:<{width}}  {cells}  {p['points_below_front']:>7}  {p['worst_margin']:+.3f}  "
-                     f"{'meets' if p['meets_bar'] else 'FAILS'}")
+        lines.append(f"| {p['plant']} | " + " | ".join(_cell(ms[pt]) for pt in points)
+                     + f" | {p['points_below_front']}/{p['points']} | {p['points_above_front']} | "
+                     + ("meets" if p["meets_bar"] else "**FAILS**") + " |")
     n_ok = sum(p["meets_bar"] for p in result["plants"])
-    lines.append(f"bar: below the front by > {result['win_margin']} at >= {len(points) - 1} of {len(points)} points "
-                 f"and nowhere above it by > {result['loss_margin']}; met on {n_ok} of {len(result['plants'])} plants")
+    lines.append(f"bar: below the envelope with 95 % confidence at >= {len(points) - 1} of {len(points)} points and "
+                 f"above it with 95 % confidence at none; met on {n_ok} of {len(result['plants'])} plants")
     return "\n".join(lines)
 
 
@@ -135,13 +151,17 @@ def plot_robustness(result: dict, path: str) -> None:
     points = sorted({(r["load_kg"], r["rms_ms2"]) for r in rows})
     fig, ax = plt.subplots(figsize=(8.0, 4.2))
     x = np.arange(len(points))
-    for p in result["plants"]:
-        ms = {(r["load_kg"], r["rms_ms2"]): r["margin"] for r in rows if r["plant"] == p["plant"]}
-        ax.plot(x, [ms[pt] for pt in points], "o-", ms=4, lw=1.0, label=p["plant"])
-    ax.axhline(result["win_margin"], color="k", lw=0.8, ls="--")
-    ax.axhline(-result["loss_margin"], color="r", lw=0.8, ls=":")
+    n = max(1, len(result["plants"]))
+    for j, p in enumerate(result["plants"]):
+        ms = {(r["load_kg"], r["rms_ms2"]): r for r in rows if r["plant"] == p["plant"]}
+        y = np.array([ms[pt]["margin"] for pt in points])
+        lo = np.array([ms[pt]["ci"][0] if finite(ms[pt]["ci"][0]) else ms[pt]["margin"] for pt in points])
+        hi = np.array([ms[pt]["ci"][1] if finite(ms[pt]["ci"][1]) else ms[pt]["margin"] for pt in points])
+        ax.errorbar(x + 0.3 * (j / n - 0.5), y, yerr=[y - lo, hi - y], fmt="o-", ms=3, lw=0.8, capsize=2,
+                    label=p["plant"])
+    ax.axhline(0.0, color="k", lw=0.8, ls="--")
     ax.set_xticks(x, [f"{m:g} kg\n{r:.2f} m/s²" for m, r in points], fontsize=8)
-    ax.set_ylabel("margin over the classical front (TFE)")
+    ax.set_ylabel("margin over the envelope (TFE), 95 % CI")
     ax.set_title(f"{Path(result['policy']).name}: robustness", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)

@@ -1,5 +1,7 @@
 """A finished (or interrupted) sweep's outputs: ``results.csv``, ``results.json``,
-the mean ± sd summary over seeds per setting, ``best.zip`` and ``best.md``."""
+the summary over training seeds per setting (mean ± sd and a 95 % bootstrap
+interval of the mean), ``best.zip`` and ``best.md``. Each trial's margins carry
+their own 95 % interval over the validation excitation seeds."""
 
 from __future__ import annotations
 
@@ -43,20 +45,31 @@ def rows_from_grid(grid, ended: bool, early_stopping: bool) -> list[dict[str, An
                "timesteps": m.get("timesteps", 0), "wall_s": m.get("wall_s"), "attempts": m.get("attempts"),
                "restored_from": m.get("restored_from"), "error": str(res.error).strip().splitlines()[-1]
                if res.error else "", "path": res.path, "history": hist}
-        for k in ("worst_margin", "mean_margin", "worst_margin_vs_guard", "points_below_front"):
+        for k in ("worst_margin", "worst_lower_bound", "mean_margin", "worst_margin_vs_guard", "points_below_front",
+                  "points_above_front", "meets_bar"):
             row[k] = m.get(k)
-        row["points"] = {k[len("margin_"):]: {"tfe": m.get(f"tfe_{k[7:]}"), "s_tx_mm": m.get(f"s_tx_mm_{k[7:]}"),
-                                              "margin": v} for k, v in m.items() if k.startswith("margin_")}
+        tags = [k[len("tfe_"):] for k in m if k.startswith("tfe_")]
+        row["points"] = {t: {"tfe": m.get(f"tfe_{t}"), "s_tx_mm": m.get(f"s_tx_mm_{t}"), "margin": m.get(f"margin_{t}"),
+                             "ci": [m.get(f"margin_lo_{t}"), m.get(f"margin_hi_{t}")]} for t in tags}
         row["checkpoint"] = res.checkpoint.path if res.checkpoint is not None else None
         rows.append(row)
     return sorted(rows, key=lambda r: (r["setting"], r["seed"] if r["seed"] is not None else -1, r["trial_id"]))
 
 
-def _mean_sd(values: list[float]) -> dict[str, float | None]:
+def _mean_sd(values: list[float]) -> dict[str, Any]:
+    """Mean, sd and a 95 % bootstrap interval of the mean (``scipy.stats.bootstrap``,
+    BCa; none below three values) over training seeds."""
     v = np.asarray([x for x in values if x is not None], dtype=float)
     if v.size == 0:
-        return {"mean": None, "sd": None, "n": 0}
-    return {"mean": float(v.mean()), "sd": float(v.std(ddof=1)) if v.size > 1 else None, "n": int(v.size)}
+        return {"mean": None, "sd": None, "n": 0, "ci": None}
+    ci = None
+    if v.size >= 3 and np.ptp(v) > 0:
+        from scipy import stats
+
+        res = stats.bootstrap((v,), np.mean, confidence_level=0.95, n_resamples=4999, method="BCa",
+                              random_state=np.random.default_rng(0))
+        ci = [float(res.confidence_interval.low), float(res.confidence_interval.high)]
+    return {"mean": float(v.mean()), "sd": float(v.std(ddof=1)) if v.size > 1 else None, "n": int(v.size), "ci": ci}
 
 
 def summarise_settings(rows: list[dict], point_tags: list[str]) -> list[dict[str, Any]]:
@@ -77,15 +90,19 @@ def summarise_settings(rows: list[dict], point_tags: list[str]) -> list[dict[str
 def _pm(ms: dict) -> str:
     if ms["mean"] is None:
         return "—"
-    return f"{ms['mean']:+.3f} ± {ms['sd']:.3f}" if ms["sd"] is not None else f"{ms['mean']:+.3f}"
+    txt = f"{ms['mean']:+.3f} ± {ms['sd']:.3f}" if ms["sd"] is not None else f"{ms['mean']:+.3f}"
+    ci = ms.get("ci")
+    return txt + (f" [{ci[0]:+.3f}, {ci[1]:+.3f}]" if ci and all(np.isfinite(ci)) else "")
 
 
 def format_summary(summary: list[dict], front: dict) -> str:
     """The summary as a Markdown table (one row per setting, mean ± sd over seeds)."""
     tags = [tag(p["load_kg"], p["rms_ms2"]) for p in front["points"]]
     heads = [f"{p['load_kg']:g} kg {p['rms_ms2']:.2f}" for p in front["points"]]
-    lines = [f"margins against the classical front on validation seeds {front['seeds']} "
-             f"({front['duration_s']:g} s each), mean ± sd over seeds (positive = below the front)", "",
+    lines = [f"margins against the strongest causal front (every family) on validation seeds {front['seeds']} "
+             f"({front['duration_s']:g} s each); per setting: mean ± sd over training seeds [95 % bootstrap interval of "
+             "the mean] (positive = below the front); points below: below it with 95 % confidence over the excitation "
+             "seeds", "",
              "| setting | seeds done | worst margin | " + " | ".join(heads) + " | worst vs guards | points below |",
              "|---|---|---|" + "---|" * len(heads) + "---|---|"]
     for s in summary:
@@ -100,9 +117,10 @@ def format_summary(summary: list[dict], front: dict) -> str:
 def _csv_text(rows: list[dict], point_tags: list[str]) -> str:
     set_keys = sorted({k for r in rows for k in r["set"]})
     cols = ["trial_id", "setting", "seed", *[f"set.{k}" for k in set_keys], "status", "timesteps", "wall_s",
-            "attempts", "restored_from", "worst_margin", "mean_margin", "worst_margin_vs_guard", "points_below_front"]
+            "attempts", "restored_from", "worst_margin", "worst_lower_bound", "mean_margin", "worst_margin_vs_guard",
+            "points_below_front", "points_above_front", "meets_bar"]
     for t in point_tags:
-        cols += [f"tfe_{t}", f"s_tx_mm_{t}", f"margin_{t}"]
+        cols += [f"tfe_{t}", f"s_tx_mm_{t}", f"margin_{t}", f"margin_lo_{t}", f"margin_hi_{t}"]
     cols += ["error", "path"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -111,7 +129,9 @@ def _csv_text(rows: list[dict], point_tags: list[str]) -> str:
         flat = {**r, **{f"set.{k}": json.dumps(v) for k, v in r["set"].items()}}
         for t in point_tags:
             p = r["points"].get(t, {})
-            flat.update({f"tfe_{t}": p.get("tfe"), f"s_tx_mm_{t}": p.get("s_tx_mm"), f"margin_{t}": p.get("margin")})
+            ci = p.get("ci") or [None, None]
+            flat.update({f"tfe_{t}": p.get("tfe"), f"s_tx_mm_{t}": p.get("s_tx_mm"), f"margin_{t}": p.get("margin"),
+                         f"margin_lo_{t}": ci[0], f"margin_hi_{t}": ci[1]})
         w.writerow(["" if flat.get(c) is None else flat.get(c) for c in cols])
     return buf.getvalue()
 
@@ -133,13 +153,16 @@ def model_card(best: dict, spec: dict, front: dict, summary: list[dict], command
              f"{setting['done']} seeds: worst margin {_pm(setting['worst_margin'])}.",
              "- **Benchmark it** with `seat-env benchmark controllers --policy best.zip` (seeds 31001-31002).",
              "", f"## Validation ({front['duration_s']:g} s per run, plant `{front['plant']}`)", "",
-             "| load kg | rms m/s² | policy TFE | policy s_tx mm | front TFE at that stroke | margin |",
+             "| load kg | rms m/s² | policy TFE | policy s_tx mm | envelope TFE at that stroke | margin [95 % CI] |",
              "|---|---|---|---|---|---|"]
     for p in best["final_points"]:
         q = p["policy"]
-        f = f"{q['front_tfe']:.3f}" + (" (edge)" if q["front_extrapolated"] else "")
+        e = q["margins"]["envelope"]
+        f = f"{e['front_tfe']:.3f}" + (" (edge)" if e["extrapolated"] else "")
+        lo, hi = e["ci"]
+        ci = f"[{lo:+.3f}, {hi:+.3f}]" if lo is not None and hi is not None else "[—]"
         lines.append(f"| {p['load_kg']:g} | {p['rms_ms2']:.2f} | {q['tfe']:.3f} | {q['s_tx_mm']:.1f} | {f} | "
-                     f"{q['margin']:+.3f} |")
+                     f"{e['value']:+.3f} {ci} |")
     return "\n".join(lines) + "\n"
 
 

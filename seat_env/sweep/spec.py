@@ -22,10 +22,11 @@ from ..benchmark.controllers import FRONT_LOADS, FRONT_RMS, FRONT_SEEDS
 from ..config import config_path, read_yaml
 from ..errors import InputError
 
-#: Metrics a sweep may optimise (all maximised; margins are front TFE minus policy TFE).
-METRICS = ("worst_margin", "mean_margin", "worst_margin_vs_guard", "points_below_front")
+#: Metrics a sweep may optimise (all maximised; margins are the envelope's TFE minus the policy's;
+#: worst_lower_bound: the lowest 95 % lower bound of a margin over the points).
+METRICS = ("worst_margin", "worst_lower_bound", "mean_margin", "worst_margin_vs_guard", "points_below_front")
 DISTRIBUTIONS = ("grid", "choice", "uniform", "loguniform", "randint")
-VALIDATION_SEEDS = (32001, 32002)
+VALIDATION_SEEDS = tuple(range(32001, 32009))
 DEFAULTS: dict[str, Any] = {
     "train_config": None, "trials": 1, "first_seed": 1, "set": {}, "space": {}, "samples": 1, "metric": "worst_margin",
     "eval_every": 100_000, "scheduler": None, "cpus_per_trial": 1, "max_failures": 2,

@@ -1,11 +1,12 @@
-"""A policy's margins against the classical front on the validation seeds.
+"""A policy's margins against the fronts on the validation seeds, with 95 % intervals.
 
-The front is that of ``seat-env benchmark controllers`` (the same controllers,
-criteria and excitations), computed once per sweep on the validation seeds; the
-policy runs every load x intensity x seed in one native vector env. TFE comes
-from the kernel's Wd statistics after the 2 s skip and s_tx from the running
-stroke: the benchmark's numbers, from its recorded single-env path, to within
-a sample of the skip boundary (tested).
+The fronts are those of ``seat-env benchmark controllers`` (the same families,
+criteria, excitations and statistics: :func:`seat_env.benchmark.front.policy_stats`),
+computed once per sweep on the validation seeds; the policy runs every load x
+intensity x seed in one native vector env. TFE comes from the kernel's Wd
+statistics after the 2 s skip and s_tx from the running stroke: the benchmark's
+numbers, from its recorded single-env path, to within a sample of the skip
+boundary (tested).
 """
 
 from __future__ import annotations
@@ -14,17 +15,14 @@ from typing import Any
 
 import numpy as np
 
-from ..benchmark.controllers import WIN_MARGIN, front_or_edge, run_controller_benchmark, summarise
-
-CLASSICAL = ("constant", "skyhook")
-GUARDS = ("guard", "guard+skyhook")
+from ..benchmark.front import policy_stats, run_front_benchmark, summarise
 
 
 def validation_front(validation: dict[str, Any]) -> dict[str, Any]:
-    """The classical and guard controllers at every validation point (no policy)."""
-    return run_controller_benchmark(policy=None, plant=validation["plant"], seeds=list(validation["seeds"]),
-                                    duration_s=float(validation["duration_s"]), loads=validation["loads"],
-                                    rms_values=validation["rms"], progress=False)
+    """Every causal family at every validation point (no policy, no limit)."""
+    return run_front_benchmark(policy=None, plant=validation["plant"], seeds=list(validation["seeds"]),
+                               duration_s=float(validation["duration_s"]), loads=validation["loads"],
+                               rms_values=validation["rms"], progress=False, limit="off")
 
 
 def tag(load_kg: float, rms_ms2: float) -> str:
@@ -40,7 +38,7 @@ def _excitations(env, rms_values, seeds) -> dict[float, np.ndarray]:
 
 def policy_criteria(agent, front: dict[str, Any]) -> list[dict[str, float]]:
     """TFE and s_tx of ``agent`` (a :class:`agents.policy.PolicyAgent`) at each
-    front point, mean over the front's seeds, deterministic actions."""
+    front point, per seed and their means, deterministic actions."""
     from .. import metrics
     from ..params import load_params
     from ..simulate import ST_N, ST_SUM_AW2, W_OBS, W_ST
@@ -78,37 +76,43 @@ def policy_criteria(agent, front: dict[str, Any]) -> list[dict[str, float]]:
     out = []
     for m, r in points:
         rows = [i for i, c in enumerate(conds) if c[:2] == (m, r)]
-        out.append({"load_kg": m, "rms_ms2": r, "tfe": float(tfe[rows].mean()), "s_tx_mm": float(s_tx[rows].mean())})
+        out.append({"load_kg": m, "rms_ms2": r, "tfe": float(tfe[rows].mean()), "s_tx_mm": float(s_tx[rows].mean()),
+                    "tfe_seeds": tfe[rows].tolist(), "s_tx_mm_seeds": np.asarray(s_tx)[rows].tolist()})
     return out
 
 
 def score(agent, front: dict[str, Any]) -> dict[str, Any]:
-    """Per-point rows (TFE, s_tx, front TFE, margin, guard margin) and the summary
-    of ``seat-env benchmark controllers`` for ``agent`` on ``front``."""
+    """Per-point rows (the policy's point and its margins with intervals over every
+    front) and the summary of ``seat-env benchmark controllers`` for ``agent`` on ``front``."""
     points = []
     for crit, p in zip(policy_criteria(agent, front), front["points"]):
-        f, f_edge = front_or_edge(p["classical"], crit["s_tx_mm"], CLASSICAL)
-        g, g_edge = front_or_edge(p["classical"], crit["s_tx_mm"], GUARDS)
         points.append({"load_kg": p["load_kg"], "rms_ms2": p["rms_ms2"],
-                       "policy": {**crit, "front_tfe": f, "margin": f - crit["tfe"], "front_extrapolated": f_edge,
-                                  "guard_front_tfe": g, "margin_vs_guard": g - crit["tfe"],
-                                  "guard_front_extrapolated": g_edge}})
+                       "policy": policy_stats(p, crit["tfe_seeds"], crit["s_tx_mm_seeds"])})
     return {"points": points, "summary": summarise(points)}
 
 
 def tune_metrics(scored: dict[str, Any]) -> dict[str, float]:
-    """The flat metrics a trial reports to Tune at each evaluation."""
+    """The flat metrics a trial reports to Tune at each evaluation: margins over the
+    envelope (value and 95 % interval) and over the guard front."""
     s = scored["summary"]
-    out: dict[str, float] = {"worst_margin": float(s["worst_margin"]),
-                             "mean_margin": float(np.mean([p["policy"]["margin"] for p in scored["points"]])),
-                             "worst_margin_vs_guard": float(s["worst_margin_vs_guard"]),
-                             "points_below_front": int(s["points_below_front"])}
+    env = [p["policy"]["margins"]["envelope"] for p in scored["points"]]
+    low = s["envelope"]["worst_lower_bound"]
+    out: dict[str, float] = {"worst_margin": float(s["envelope"]["worst_margin"]),
+                             "worst_lower_bound": float("nan") if low is None else float(low),
+                             "mean_margin": float(np.mean([e["value"] for e in env])),
+                             "worst_margin_vs_guard": float(s["guard"]["worst_margin"]),
+                             "points_below_front": int(s["envelope"]["points_below"]),
+                             "points_above_front": int(s["envelope"]["points_above"]),
+                             "meets_bar": bool(s["meets_bar"])}
     for p in scored["points"]:
         t, q = tag(p["load_kg"], p["rms_ms2"]), p["policy"]
+        e = q["margins"]["envelope"]
         out[f"tfe_{t}"] = q["tfe"]
         out[f"s_tx_mm_{t}"] = q["s_tx_mm"]
-        out[f"margin_{t}"] = q["margin"]
+        out[f"margin_{t}"] = e["value"]
+        out[f"margin_lo_{t}"] = float("nan") if e["ci"][0] is None else e["ci"][0]
+        out[f"margin_hi_{t}"] = float("nan") if e["ci"][1] is None else e["ci"][1]
     return out
 
 
-__all__ = ["WIN_MARGIN", "validation_front", "policy_criteria", "score", "tune_metrics", "tag"]
+__all__ = ["validation_front", "policy_criteria", "score", "tune_metrics", "tag"]
