@@ -111,3 +111,20 @@ def write_card(train_json: str | Path, front_json: str | Path, policy_zip: str |
     rob = json.loads(Path(robustness_json).read_text()) if robustness_json else None
     write_text(out, model_card(rec, front, command, read_metadata(policy_zip), notes, name=str(policy_zip),
                                robustness=rob, config=config))
+
+
+def refresh_card(card: str | Path, front_json: str | Path, robustness_json: str | Path | None = None,
+                 name: str | None = None) -> None:
+    """Re-score an existing card: keep its header (everything above ``## Evaluation``:
+    how the policy was trained and chosen) and write the evaluation and robustness
+    sections anew from a ``benchmark controllers`` and a ``benchmark robustness`` JSON."""
+    from seat_env.atomic import write_text
+
+    text = Path(card).read_text()
+    head = text.split("\n## Evaluation", 1)[0].rstrip("\n")
+    front = json.loads(Path(front_json).read_text())
+    name = name or front.get("policy") or str(card)
+    lines = [head, ""] + evaluation_section(front, name)
+    if robustness_json:
+        lines += robustness_section(json.loads(Path(robustness_json).read_text()), name)
+    write_text(card, "\n".join(lines))

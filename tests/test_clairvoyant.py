@@ -20,12 +20,12 @@ def test_the_gradient_through_the_copy_equals_finite_differences(paper):
     n_u = (N - 1 + spc - 1) // spc
     u = np.random.default_rng(0).uniform(0.0, 10.0, n_u)
     M = adjoint.model_params(paper, 90.0)
-    Y, a_seat = np.zeros((N, 4)), np.zeros(N)
+    Y, a_seat, Z = np.zeros((N, 4)), np.zeros(N), np.zeros((N, adjoint.NSTAGE))
     sos = padded_wd_sos(1000.0)
     w_x = np.random.default_rng(1).normal(size=N) * 100.0
 
     def cost(v):
-        adjoint.forward(v, a, spc, 1e-3, M, Y, a_seat)
+        adjoint.forward(v, a, spc, 1e-3, M, Y, a_seat, Z)
         aw = signal.sosfilt(sos, a_seat)
         return np.sum(aw[1000:] ** 2) + np.sum(w_x * Y[:, 0])
 
@@ -35,7 +35,7 @@ def test_the_gradient_through_the_copy_equals_finite_differences(paper):
     g_aw[1000:] = 2.0 * aw[1000:]
     g_seat = np.ascontiguousarray(signal.sosfilt(sos, g_aw[::-1])[::-1])
     grad = np.zeros(n_u)
-    adjoint.backward(u, a, spc, 1e-3, M, Y, g_seat, w_x, grad)
+    adjoint.backward(u, a, spc, 1e-3, M, Y, Z, g_seat, w_x, grad)
     assert np.abs(Y[:, 0]).max() > paper.x_stop                                   # the stops are in play
     for j in (20, 120, 250, 380, 480):
         e = 1e-5
@@ -51,10 +51,10 @@ def test_the_copy_follows_the_kernel_away_from_the_stops(paper):
     u = np.random.default_rng(2).uniform(0.0, 10.0, (a.size - 1 + 9) // 10)
     M = adjoint.model_params(paper, 55.0)
     Y, a_seat = np.zeros((a.size, 4)), np.zeros(a.size)
-    adjoint.forward(u, a, 10, 1e-3, M, Y, a_seat)
+    adjoint.forward(u, a, 10, 1e-3, M, Y, a_seat, np.zeros((a.size, adjoint.NSTAGE)))
     ref = replay_arrays(paper, 55.0, a, clairvoyant._samples(u, 10, a.size), 1000.0)
     assert np.abs(Y[:, 0]).max() < paper.x_stop
-    assert np.abs(ref[:, 1] - Y[:, 0]).max() < 1e-9 and np.abs(ref[:, 0] - a_seat).max() < 1e-6
+    assert np.abs(ref[:, 1] - Y[:, 0]).max() < 1e-12 and np.abs(ref[:, 0] - a_seat).max() < 1e-9
 
 
 def test_the_limit_covers_the_rigid_plant_only(paper):

@@ -5,6 +5,7 @@ import json
 import pytest
 
 from seat_env.benchmark.controllers import run_controller_benchmark
+from seat_env.benchmark.front import summarise
 from seat_env.benchmark.robustness import default_plants, plants_from, verdict
 from seat_env.cli import main
 from seat_env.plant.effects import EFFECTS
@@ -110,3 +111,25 @@ def test_the_robust_policy_is_randomised_and_beats_the_front_with_a_delay(paper)
                          rms_values=(1.36,), progress=False)
     (row,) = res["rows"]
     assert row["plant"] == "control_delay delay_s=0.04" and row["margins"]["classical"]["value"] > 0.0, row
+
+
+def test_a_card_is_rescored_with_intervals_and_keeps_its_header(tmp_path):
+    from agents.model_card import refresh_card
+
+    card = tmp_path / "CARD.md"
+    card.write_text("# Model card: `x.zip`\n\n- **Selection**: by hand\n\n## Evaluation (old)\n\nold table\n")
+    m = {"value": 0.02, "ci": [0.01, 0.03], "front_tfe": 1.0, "extrapolated": False}
+    low = {"value": -0.004, "ci": [-0.01, 0.002], "front_tfe": 0.95, "extrapolated": True}
+    pts = [{"load_kg": 55.0, "rms_ms2": r, "policy": {"tfe": 0.98, "s_tx_mm": 12.0, "gap_share": {"value": 0.4,
+                                                                                                  "ci": [0.3, 0.5]},
+                                                      "margins": {"envelope": m if r < 1.5 else low, "classical": m,
+                                                                  "guard": m}}} for r in (1.02, 1.91)]
+    front = {"seeds": list(range(31001, 31009)), "duration_s": 120.0, "control_hz": 100.0, "policy": "x.zip",
+             "points": pts, "summary": summarise(pts)}
+    (tmp_path / "front.json").write_text(json.dumps(front))
+    refresh_card(card, tmp_path / "front.json")
+    text = card.read_text()
+    assert text.startswith("# Model card: `x.zip`\n\n- **Selection**: by hand\n\n## Evaluation")
+    assert "old table" not in text and "| 55 | 1.02 | 0.980 | 12.0 | 1.000 | +0.020 [+0.010, +0.030] |" in text
+    assert "0.950 (edge) | -0.004 [-0.010, +0.002]" in text and "| 40% |" in text
+    assert "at 1 of 2 points" in text and "**meets** the bar" in text

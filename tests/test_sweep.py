@@ -167,9 +167,9 @@ def test_validation_scoring_matches_the_front_benchmark():
     for a, b in zip(mine["points"], ref["points"]):
         assert abs(a["policy"]["tfe"] - b["policy"]["tfe"]) < 1e-4
         assert abs(a["policy"]["s_tx_mm"] - b["policy"]["s_tx_mm"]) < 1e-4
-        for name, m in b["policy"]["margins"].items():
-            assert abs(a["policy"]["margins"][name]["value"] - m["value"]) < 1e-4
-            assert np.allclose(a["policy"]["margins"][name]["ci"], m["ci"], atol=2e-4)
+        for name, m in a["policy"]["margins"].items():
+            assert abs(b["policy"]["margins"][name]["value"] - m["value"]) < 1e-4
+            assert np.allclose(b["policy"]["margins"][name]["ci"], m["ci"], atol=2e-4)
     assert mine["summary"]["points"] == 2
 
 

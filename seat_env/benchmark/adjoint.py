@@ -5,19 +5,20 @@ to every voltage (the discrete adjoint of the RK4 steps).
 The copy has the kernel's forms (spec ``plant-model.md``: eqs. 1-5, springs,
 stops, friction) and its integration (RK4, one step per sample, the base
 acceleration linear between samples, each voltage held over ``spc`` samples, from
-rest), with two changes that make the run a continuous, piecewise smooth function
+rest), with one change that makes the run a continuous, piecewise smooth function
 of the voltages -- what a gradient method needs:
 
-- the stops' damping ``c_stop v`` switches on over the first ``STOP_RAMP_M`` of
-  penetration (a cubic smooth step) instead of at contact, and no step is split
-  at a crossing (the kernel splits it: its trajectory jumps with a crossing's
-  timing, a gradient would not see that jump);
-- friction uses ``tanh`` itself (the kernel: a rational fit within 3.1e-8).
+the stops' damping ``c_stop v`` switches on over the first ``STOP_RAMP_M`` of
+penetration (a cubic smooth step) instead of at contact, and no step is split at
+a crossing (the kernel splits it: its trajectory jumps with a crossing's timing,
+a gradient would not see that jump). Friction uses the kernel's own ``tanh``
+(:func:`seat_env.plant.kernel.tanh_fast`), differentiated exactly.
 
 So the copy is a model for the optimiser only: whoever optimises through it
 re-runs the result through the kernel (:func:`seat_env.simulate.replay_arrays`).
 The backward pass is hand-derived (the Jacobian of the right-hand side, and the
-vector-Jacobian product of each RK4 step), tested against finite differences.
+vector-Jacobian product of each RK4 step, on the stage states the forward pass
+kept), tested against finite differences.
 
 Effects (body modes, delay, series elements, stiction) are not in this copy:
 :func:`check_rigid` refuses a plant that has one.
@@ -31,6 +32,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import InputError
+from ..plant.kernel import tanh_fast
 
 #: Penetration over which the stops' damping switches on in this copy, m.
 STOP_RAMP_M = 2e-4
@@ -41,6 +43,8 @@ STOP_RAMP_M = 2e-4
 NM = 20
 #: states of the rigid plant that move: x, v, z, i
 NSTATE = 4
+#: stage states kept per sample by forward: stages 2-4 of RK4, 4 states each
+NSTAGE = 12
 
 
 def check_rigid(params) -> None:
@@ -80,12 +84,34 @@ def _ramp(d):
     return t * t * (3.0 - 2.0 * t), 6.0 * t * (1.0 - t) / STOP_RAMP_M
 
 
+# the kernel's rational tanh: tanh_fast(x) = x P(x^2) / Q(x^2) on |x| < 9.5
+_TP = (0.9999998471888644, 0.13339043478426998, 0.0034463317073422867, 1.9822810937261346e-05,
+       1.2312376447611757e-08)
+_TQ = (0.4667231894028693, 0.025688036169656377, 0.00032061228284570575, 7.339873912720377e-07)
+
+
+@njit(cache=True, inline="always")
+def _tanh_slope(x):
+    """d/dx of :func:`seat_env.plant.kernel.tanh_fast` (its rational, exactly)."""
+    if x >= 9.5 or x <= -9.5:
+        return 0.0
+    s = x * x
+    p = _TP[0] + s * (_TP[1] + s * (_TP[2] + s * (_TP[3] + s * _TP[4])))
+    dp = _TP[1] + s * (2.0 * _TP[2] + s * (3.0 * _TP[3] + s * 4.0 * _TP[4]))
+    q = 1.0 + s * (_TQ[0] + s * (_TQ[1] + s * (_TQ[2] + s * _TQ[3])))
+    dq = _TQ[0] + s * (2.0 * _TQ[1] + s * (3.0 * _TQ[2] + s * 4.0 * _TQ[3]))
+    r = x * p / q
+    if r >= 1.0 or r <= -1.0:
+        return 0.0
+    return p / q + 2.0 * s * (dp * q - p * dq) / (q * q)
+
+
 @njit(cache=True, inline="always")
 def rhs(x, v, z, i, ab, u, M):
     """Right-hand side ``(x', v', z', i')`` and ``a_seat`` (eqs. 1-5)."""
     d = M[M_A1] * i + M[M_A0]
     alpha = (M[M_B2] * i + M[M_B1]) * i + M[M_B0]
-    F = -M[M_K] * x - M[M_F_C] * math.tanh(v * M[M_INV_V_F]) - M[M_C_VISC] * v
+    F = -M[M_K] * x - M[M_F_C] * tanh_fast(v * M[M_INV_V_F]) - M[M_C_VISC] * v
     F -= d * v + M[M_C] * x + alpha * z + M[M_F0]
     pen = abs(x) - M[M_X_STOP]
     if pen > 0.0:
@@ -102,9 +128,8 @@ def _force_partials(x, v, z, i, M):
     """Partials of the seat's total force ``F = m a_seat`` with respect to x, v, z, i."""
     d = M[M_A1] * i + M[M_A0]
     alpha = (M[M_B2] * i + M[M_B1]) * i + M[M_B0]
-    th = math.tanh(v * M[M_INV_V_F])
     Fx = -M[M_K] - M[M_C]
-    Fv = -M[M_F_C] * (1.0 - th * th) * M[M_INV_V_F] - M[M_C_VISC] - d
+    Fv = -M[M_F_C] * _tanh_slope(v * M[M_INV_V_F]) * M[M_INV_V_F] - M[M_C_VISC] - d
     pen = abs(x) - M[M_X_STOP]
     if pen > 0.0:
         sgn = 1.0 if x > 0.0 else -1.0
@@ -143,9 +168,10 @@ def _stages(x, v, z, i, a0, a1, u, h, M):
 
 
 @njit(cache=True, nogil=True)
-def forward(u, a_base, spc, Ts, M, Y, a_seat):
+def forward(u, a_base, spc, Ts, M, Y, a_seat, Z):
     """Trajectory from rest: ``Y`` (N x 4) gets x, v, z, i at every sample, ``a_seat``
-    (N) the seat acceleration there; voltage ``u[j]`` is held over samples
+    (N) the seat acceleration there, ``Z`` (N x 12) the RK4 stage states 2-4 of the
+    step from each sample (for :func:`backward`); voltage ``u[j]`` is held over samples
     ``j spc .. (j + 1) spc - 1``."""
     N = a_base.shape[0]
     x = v = z = i = 0.0
@@ -155,7 +181,9 @@ def forward(u, a_base, spc, Ts, M, Y, a_seat):
     c = h / 6.0
     for k in range(N - 1):
         uk = u[min(k // spc, u.shape[0] - 1)]
-        _, _, _, k1, k2, k3, k4 = _stages(x, v, z, i, a_base[k], a_base[k + 1], uk, h, M)
+        y2, y3, y4, k1, k2, k3, k4 = _stages(x, v, z, i, a_base[k], a_base[k + 1], uk, h, M)
+        for q in range(4):
+            Z[k, q], Z[k, 4 + q], Z[k, 8 + q] = y2[q], y3[q], y4[q]
         x += c * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
         v += c * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
         z += c * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
@@ -165,7 +193,7 @@ def forward(u, a_base, spc, Ts, M, Y, a_seat):
 
 
 @njit(cache=True, nogil=True)
-def backward(u, a_base, spc, Ts, M, Y, g_seat, g_x, grad_u):
+def backward(u, a_base, spc, Ts, M, Y, Z, g_seat, g_x, grad_u):
     """Gradient of ``sum_k g_seat[k] a_seat[k] + g_x[k] x[k]`` -- the first-order
     change of any cost whose derivatives with respect to ``a_seat`` and ``x`` at
     every sample are ``g_seat`` and ``g_x`` -- with respect to ``u``, into ``grad_u``."""
@@ -185,17 +213,16 @@ def backward(u, a_base, spc, Ts, M, Y, g_seat, g_x, grad_u):
             l0, l1, l2, l3 = c0, c1, c2, c3
             continue
         j = min(k // spc, u.shape[0] - 1)
-        y2, y3, y4, _, _, _, _ = _stages(x, v, z, i, a_base[k], a_base[k + 1], u[j], h, M)
-        b = _jt(y4[0], y4[1], y4[2], y4[3], c * l0, c * l1, c * l2, c * l3, M)
+        b = _jt(Z[k, 8], Z[k, 9], Z[k, 10], Z[k, 11], c * l0, c * l1, c * l2, c * l3, M)
         gu = c * l3
         s0, s1, s2, s3 = b
         kb0, kb1, kb2, kb3 = 2 * c * l0 + h * b[0], 2 * c * l1 + h * b[1], 2 * c * l2 + h * b[2], 2 * c * l3 + h * b[3]
-        b = _jt(y3[0], y3[1], y3[2], y3[3], kb0, kb1, kb2, kb3, M)
+        b = _jt(Z[k, 4], Z[k, 5], Z[k, 6], Z[k, 7], kb0, kb1, kb2, kb3, M)
         gu += kb3
         s0, s1, s2, s3 = s0 + b[0], s1 + b[1], s2 + b[2], s3 + b[3]
         kb0, kb1 = 2 * c * l0 + 0.5 * h * b[0], 2 * c * l1 + 0.5 * h * b[1]
         kb2, kb3 = 2 * c * l2 + 0.5 * h * b[2], 2 * c * l3 + 0.5 * h * b[3]
-        b = _jt(y2[0], y2[1], y2[2], y2[3], kb0, kb1, kb2, kb3, M)
+        b = _jt(Z[k, 0], Z[k, 1], Z[k, 2], Z[k, 3], kb0, kb1, kb2, kb3, M)
         gu += kb3
         s0, s1, s2, s3 = s0 + b[0], s1 + b[1], s2 + b[2], s3 + b[3]
         kb0, kb1 = c * l0 + 0.5 * h * b[0], c * l1 + 0.5 * h * b[1]

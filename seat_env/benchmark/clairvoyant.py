@@ -45,11 +45,11 @@ from . import adjoint
 #: Stroke bounds as fractions of the passive run's largest |x| (one limit setting each).
 FRACTIONS = (1.0, 0.91, 0.82, 0.73, 0.64, 0.55)
 #: L-BFGS-B iterations per bound (the first bound's from u_min, the others warm-started).
-MAXITER = 100
+MAXITER = 60
 #: Weight of the stroke penalty (per mm^2, against TFE^2).
 PENALTY_W = 10.0
 #: Changes whenever the method changes: part of the cache key.
-METHOD = "lbfgsb-adjoint-v1"
+METHOD = "lbfgsb-adjoint-v2"
 SHIPPED_DIR = Path(__file__).resolve().parent / "limits"
 
 
@@ -66,6 +66,7 @@ class _Problem:
         self.M, self.a_base, self.spc, self.fs, self.bound = M, a_base, spc, fs, bound
         self.N = a_base.size
         self.Y = np.zeros((self.N, adjoint.NSTATE))
+        self.Z = np.zeros((self.N, adjoint.NSTAGE))
         self.a_seat = np.zeros(self.N)
         self.sos = padded_wd_sos(fs)
         self.n0 = int(round(metrics.SKIP_S * fs))
@@ -74,7 +75,7 @@ class _Problem:
 
     def tfe2_and_grad(self, u, w):
         """``(J, dJ/du)`` scaled by the number of voltages (gradients of order one)."""
-        adjoint.forward(u, self.a_base, self.spc, 1.0 / self.fs, self.M, self.Y, self.a_seat)
+        adjoint.forward(u, self.a_base, self.spc, 1.0 / self.fs, self.M, self.Y, self.a_seat, self.Z)
         aw = signal.sosfilt(self.sos, self.a_seat)
         n = self.N - self.n0
         x = self.Y[:, 0]
@@ -85,7 +86,7 @@ class _Problem:
         g_seat = np.ascontiguousarray(signal.sosfilt(self.sos, g_aw[::-1])[::-1])
         g_x = 2.0 * w * over * 1e6 / n
         grad = np.zeros(u.size)
-        adjoint.backward(u, self.a_base, self.spc, 1.0 / self.fs, self.M, self.Y, g_seat, g_x, grad)
+        adjoint.backward(u, self.a_base, self.spc, 1.0 / self.fs, self.M, self.Y, self.Z, g_seat, g_x, grad)
         return J * self.n_u, grad * self.n_u
 
 

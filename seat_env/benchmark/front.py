@@ -26,7 +26,7 @@ from ..simulate import Setup
 from . import clairvoyant
 from .excitations import benchmark_excitations
 from .families import CLASSICAL, FAMILIES, FRONTS, GUARDS, causal_sweep
-from .intervals import SeedData, best_margin_stat, estimate, finite, gap_share_stat, margin_stat
+from .intervals import SeedData, best_margin_stat, best_setting, estimate, finite, gap_share_stat, margin_stat
 
 FRONT_LOADS = (55.0, 90.0)
 FRONT_RMS = (1.02, 1.36, 1.91)
@@ -69,6 +69,11 @@ def seed_data(point: dict[str, Any], policy: tuple[Sequence[float], Sequence[flo
     return SeedData(groups)
 
 
+def _index(point: dict[str, Any], family: str, k: int) -> int:
+    """Index in ``point["controllers"]`` of the ``k``-th setting of ``family``."""
+    return [j for j, c in enumerate(point["controllers"]) if c["family"] == family][k]
+
+
 def _present(data: SeedData, names) -> tuple[str, ...]:
     return tuple(n for n in names if n in data.groups)
 
@@ -81,21 +86,27 @@ def family_stats(point: dict[str, Any]) -> dict[str, Any]:
     for fam in FAMILIES:
         if fam not in data.groups:
             continue
-        row = {"margin_vs_classical": estimate(best_margin_stat(data, fam, _present(data, CLASSICAL)), data.n),
-               "margin_vs_guard": estimate(best_margin_stat(data, fam, _present(data, GUARDS)), data.n)}
+        row = {}
+        for key, ref in (("margin_vs_classical", CLASSICAL), ("margin_vs_guard", GUARDS)):
+            ref = _present(data, ref)
+            best, extrapolated = best_setting(data, fam, ref)
+            row[key] = {**estimate(best_margin_stat(data, fam, ref), data.n),
+                        "best": point["controllers"][_index(point, fam, best)]["label"], "extrapolated": extrapolated}
         if LIMIT_GROUP in data.groups:
             row["gap_share"] = estimate(gap_share_stat(data, fam, _present(data, CLASSICAL), LIMIT_GROUP, None), data.n)
         out[fam] = row
     return out
 
 
-def policy_stats(point: dict[str, Any], tfe_seeds: Sequence[float], s_tx_seeds: Sequence[float]) -> dict[str, Any]:
-    """The policy's point and its margin over every front (and its share of the
-    classical-to-limit gap), each with an interval."""
+def policy_stats(point: dict[str, Any], tfe_seeds: Sequence[float], s_tx_seeds: Sequence[float],
+                 fronts: Sequence[str] = tuple(FRONTS)) -> dict[str, Any]:
+    """The policy's point and its margin over each of ``fronts`` (default: every front of
+    :data:`FRONTS`; and its share of the classical-to-limit gap), each with an interval."""
     data = seed_data(point, (tfe_seeds, s_tx_seeds))
     s = np.mean(s_tx_seeds)
     margins = {}
-    for name, fams in FRONTS.items():
+    for name in fronts:
+        fams = FRONTS[name]
         names = _present(data, fams)
         if not names:
             continue
@@ -209,6 +220,26 @@ def run_front_benchmark(policy: str | None = None, plant: str = "paper", seeds: 
 
         plot_front(result, plot)
     return result
+
+
+def restate(result: dict[str, Any], limit_record: dict | None = None) -> dict[str, Any]:
+    """``result`` with every statistic recomputed from its per-seed data (and the limit
+    of ``limit_record``, when given): what a run of the benchmark with that limit cached
+    gives, without running the controllers again."""
+    out = {**result, "points": []}
+    if limit_record is not None:
+        out["limit"] = {k: limit_record[k] for k in ("key", "method", "fractions", "maxiter", "cpu_s", "wall_s")}
+    for p in result["points"]:
+        q = {k: v for k, v in p.items() if k not in ("families", "policy")}
+        if limit_record is not None:
+            q["limit"] = _limit_rows(limit_record, p["load_kg"], p["rms_ms2"])
+        q["families"] = family_stats(q)
+        if "policy" in p:
+            q["policy"] = policy_stats(q, p["policy"]["tfe_seeds"], p["policy"]["s_tx_mm_seeds"])
+        out["points"].append(q)
+    if "summary" in result:
+        out["summary"] = summarise(out["points"])
+    return out
 
 
 def _limit_rows(lim: dict | None, load: float, rms: float) -> dict | None:

@@ -33,8 +33,10 @@ def family_tables(result: dict) -> list[str]:
     head = "| family | " + " | ".join(_heads(pts)) + " |"
     rule = "|---|" + "---|" * len(pts)
     out = []
-    for key, title in (("margin_vs_classical", "best setting's margin over the classical (constant + sky-hook) front"),
-                       ("margin_vs_guard", "best setting's margin over the stroke-guard front"),
+    for key, title in (("margin_vs_classical", "best setting's margin over the classical (constant + sky-hook) front "
+                                               "(*: it uses less stroke than any classical controller, compared with "
+                                               "the least-stroke one)"),
+                       ("margin_vs_guard", "best setting's margin over the stroke-guard front (*: as above)"),
                        ("gap_share", "largest share of the classical front -> clairvoyant limit gap one setting "
                                      "closes")):
         if not any(key in p["families"].get(f, {}) for p in pts for f in FAMILIES):
@@ -44,7 +46,11 @@ def family_tables(result: dict) -> list[str]:
         for fam in FAMILIES:
             if not any(fam in p["families"] for p in pts):
                 continue
-            out.append(f"| {fam} | " + " | ".join(fmt(p["families"].get(fam, {}).get(key)) for p in pts) + " |")
+            cells = []
+            for p in pts:
+                est = p["families"].get(fam, {}).get(key)
+                cells.append(fmt(est) + ("*" if est and est.get("extrapolated") else ""))
+            out.append(f"| {fam} | " + " | ".join(cells) + " |")
     return out
 
 

@@ -151,14 +151,23 @@ def margin_stat(data: SeedData, candidate: str, front_names, setting: int = 0) -
 def best_margin_stat(data: SeedData, candidate: str, front_names) -> Callable:
     """The largest margin any setting of group ``candidate`` has over the front of
     ``front_names`` at its own stroke (how far the family's best setting leads it).
-    Settings with less stroke than every setting of the front are left out (no
-    edge comparisons); NaN when that leaves none."""
+    A setting with less stroke than every setting of the front is compared with the
+    front's least-stroke setting (:func:`front_at`: conservative)."""
     def stat(idx):
         T, S = data.means(candidate, idx)
-        f, extrapolated = data.front(front_names, idx, S)
-        best = np.max(np.where(extrapolated, -np.inf, f - T), axis=0)
-        return np.where(np.isfinite(best), best, np.nan)
+        f, _ = data.front(front_names, idx, S)
+        return np.max(f - T, axis=0)
     return stat
+
+
+def best_setting(data: SeedData, candidate: str, front_names) -> tuple[int, bool]:
+    """Which setting of ``candidate`` has the largest margin on all seeds, and whether
+    that comparison is extrapolated (less stroke than the whole front)."""
+    idx = np.arange(data.n)[None, :]
+    T, S = data.means(candidate, idx)
+    f, extrapolated = data.front(front_names, idx, S)
+    c = int(np.argmax((f - T)[:, 0]))
+    return c, bool(extrapolated[c, 0])
 
 
 def gap_share_stat(data: SeedData, candidate: str, base_names, limit: str, setting: int | None = 0) -> Callable:

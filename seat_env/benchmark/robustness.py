@@ -61,7 +61,8 @@ def run_robustness(policy: str | Sequence[str], plant: str = "paper", plants: li
                    loads: Sequence[float] = FRONT_LOADS, rms_values: Sequence[float] = FRONT_RMS,
                    progress: bool = True) -> dict[str, Any]:
     """One result per policy (``policy`` a path or a list of paths: the fronts, the
-    costly part, are computed once per plant for all of them)."""
+    costly part, are computed once per plant for all of them); ``fronts`` keeps each
+    plant's controllers with their per-seed results (any statistic can be recomputed)."""
     from .._agents import agents_module
 
     run_episode = agents_module("evaluate").run_episode
@@ -71,9 +72,11 @@ def run_robustness(policy: str | Sequence[str], plant: str = "paper", plants: li
     plants = plants if plants is not None else default_plants(model)
     rows: list[list[dict]] = [[] for _ in agents]
     per_plant: list[list[dict]] = [[] for _ in agents]
+    fronts: dict[str, list[dict]] = {}
     for label, spec, truth in plants:
         res = run_front_benchmark(plant=plant, seeds=seeds, duration_s=duration_s, loads=loads, rms_values=rms_values,
                                   progress=False, truth=truth, agent=agents[0], limit="off")
+        fronts[label] = [{k: v for k, v in p.items() if k != "policy"} for p in res["points"]]
         env_kwargs = {"plant": truth, "episode_s": res["duration_s"]}
         exc = None
         if len(agents) > 1:
@@ -103,7 +106,9 @@ def run_robustness(policy: str | Sequence[str], plant: str = "paper", plants: li
             "control_hz": res["control_hz"], "front": "envelope", "confidence": 0.95,
             "plants": per_plant[k], "rows": rows[k], "all_plants_meet_bar": all(x["meets_bar"] for x in per_plant[k])}
            for k, p in enumerate(policies)]
-    return out[0] if isinstance(policy, (str, Path)) else {"results": out}
+    if isinstance(policy, (str, Path)):
+        return {**out[0], "fronts": fronts}
+    return {"results": out, "fronts": fronts}
 
 
 def verdict(estimates: Sequence[dict]) -> dict[str, Any]:

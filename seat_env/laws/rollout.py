@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from .. import metrics
+from ..errors import InputError
 from ..filters import highpass_pole
 from ..params import PlantParams
 from ..plant import kernel as K
@@ -92,11 +93,12 @@ def run_laws(truth: PlantParams | Sequence[PlantParams], loads: Sequence[float],
     """Run ``b``: law ``laws[b]`` on plant ``truth`` (one for all, or one per run) with
     load ``loads[b]`` and excitation row ``exc_index[b]`` of ``excitations``.
     Returns per-run arrays ``tfe``, ``s_tx_mm``, ``contact_s``, ``mean_u``."""
-    from ..simulate import _pack
-
     B = len(laws)
     plist = list(truth) if isinstance(truth, (list, tuple)) else [truth] * B
-    P = np.stack([_pack(p, m) for p, m in zip(plist, loads)])
+    try:
+        P = np.stack([K.pack(p, m) for p, m in zip(plist, loads)])
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
     A = np.ascontiguousarray(excitations, dtype=float)
     idx = np.asarray(exc_index, dtype=np.int64)
     Lp, Ls = _stack(laws)
@@ -105,7 +107,7 @@ def run_laws(truth: PlantParams | Sequence[PlantParams], loads: Sequence[float],
     books = np.zeros((B, NRB))
     skip = int(round(metrics.SKIP_S * setup.fs))
     if skip >= A.shape[1]:
-        raise ValueError(f"runs of {A.shape[1] / setup.fs:.2f} s are shorter than the {metrics.SKIP_S} s skip")
+        raise InputError(f"runs of {A.shape[1] / setup.fs:.2f} s are shorter than the {metrics.SKIP_S} s start-up skip")
     law_run_batch(S, E, P, A, idx, setup.Ts, substeps(setup.fs, setup.internal_hz), setup.samples_per_control,
                   Lp, Ls, padded_wd_sos(setup.fs).reshape(18), highpass_pole(setup.f_hp, setup.Ts), skip, books)
     base_wrms = np.array([metrics.weighted_rms(a, setup.fs) for a in A])

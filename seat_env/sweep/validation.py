@@ -18,6 +18,11 @@ import numpy as np
 from ..benchmark.front import policy_stats, run_front_benchmark, summarise
 
 
+#: The fronts a trial is scored against at each evaluation (the others cost time a sweep
+#: spends training; ``benchmark controllers`` reports them all).
+SCORED_FRONTS = ("envelope", "classical", "guard", "mpc")
+
+
 def validation_front(validation: dict[str, Any]) -> dict[str, Any]:
     """Every causal family at every validation point (no policy, no limit)."""
     return run_front_benchmark(policy=None, plant=validation["plant"], seeds=list(validation["seeds"]),
@@ -87,7 +92,7 @@ def score(agent, front: dict[str, Any]) -> dict[str, Any]:
     points = []
     for crit, p in zip(policy_criteria(agent, front), front["points"]):
         points.append({"load_kg": p["load_kg"], "rms_ms2": p["rms_ms2"],
-                       "policy": policy_stats(p, crit["tfe_seeds"], crit["s_tx_mm_seeds"])})
+                       "policy": policy_stats(p, crit["tfe_seeds"], crit["s_tx_mm_seeds"], SCORED_FRONTS)})
     return {"points": points, "summary": summarise(points)}
 
 
