@@ -6,9 +6,9 @@ import pytest
 
 from seat_env.benchmark.families import FAMILIES, causal_sweep
 
-from conftest import ROOT, run_cli
+from conftest import ROOT, run_main
 
-BEST = ROOT / "agents" / "pretrained" / "best.zip"
+BEST = ROOT / "seat_env" / "agents" / "pretrained" / "best.zip"
 
 
 def test_every_family_is_swept_from_the_model_preset(paper):
@@ -21,10 +21,10 @@ def test_every_family_is_swept_from_the_model_preset(paper):
     assert max(e.setting["u"] for e in other if e.family == "constant") == 5.0
 
 
-def test_benchmark_controllers_cli(tmp_path):
+def test_benchmark_controllers_cli(tmp_path, capsys):
     out, png = tmp_path / "f.json", tmp_path / "f.png"
-    res = run_cli("benchmark", "controllers", "--seeds", "31001,31002", "--duration", "12", "--json", str(out),
-                  "--plot", str(png), "--limit", "off")
+    res = run_main(capsys, "benchmark", "controllers", "--seeds", "31001,31002", "--duration", "12", "--json",
+                   str(out), "--plot", str(png), "--limit", "off")
     assert res.returncode == 0, res.stderr
     data = json.loads(out.read_text())
     assert len(data["points"]) == 6 and png.stat().st_size > 10_000
@@ -53,24 +53,24 @@ def test_policy_margins_carry_intervals(paper):
 
 
 @pytest.mark.skipif(not BEST.exists(), reason="no shipped policy in this checkout")
-def test_shipped_policy_loads_evaluates_and_has_a_card(tmp_path):
+def test_shipped_policy_loads_evaluates_and_has_a_card(tmp_path, capsys):
     assert BEST.stat().st_size < 5_000_000
     assert (BEST.parent / "MODEL_CARD.md").exists()
     out = tmp_path / "e.json"
-    res = run_cli("evaluate", "--agent", str(BEST), "--load", "55", "--rms", "1.02,1.91", "--duration", "12",
+    res = run_main(capsys, "evaluate", "--agent", str(BEST), "--load", "55", "--rms", "1.02,1.91", "--duration", "12",
                   "--seed", "5", "--json", str(out))
     assert res.returncode == 0, res.stderr
     rows = json.loads(out.read_text())["rows"]
     assert all(0.5 < r["tfe"] < 1.5 for r in rows)
 
 
-def test_evaluate_runs_a_law_agent(tmp_path):
+def test_evaluate_runs_a_law_agent(tmp_path, capsys):
     out = tmp_path / "m.json"
-    res = run_cli("evaluate", "--agent", "mpc:x_bound=0.008", "--load", "90", "--rms", "1.36", "--duration", "6",
+    res = run_main(capsys, "evaluate", "--agent", "mpc:x_bound=0.008", "--load", "90", "--rms", "1.36", "--duration", "6",
                   "--seed", "5", "--json", str(out))
     assert res.returncode == 0, res.stderr
     data = json.loads(out.read_text())
     assert data["agent"]["agent"] == "mpc" and data["agent"]["x_bound"] == 0.008
-    bad = run_cli("evaluate", "--agent", "mpc:bound=1", "--load", "90", "--rms", "1.36", "--duration", "6",
+    bad = run_main(capsys, "evaluate", "--agent", "mpc:bound=1", "--load", "90", "--rms", "1.36", "--duration", "6",
                   "--seed", "5")
     assert bad.returncode == 2 and "unknown setting" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1

@@ -10,21 +10,23 @@ import pytest
 
 from seat_env.laws import comfort, damper_observer as DO, lqg, mpc
 from seat_env.laws.arpredict import ar_predict, fit_ar
-from seat_env.laws.dispatch import law_reset, law_step
-from seat_env.laws.spec import classic_law, make_law
-from seat_env.sensors import NO, O_A_BASE, O_A_SEAT, O_U_PREV, O_V_ABS, O_V_REL, O_X_REL
+from seat_env.control import law_start, law_u
+from seat_env.laws.layout import LAW, LP_U_MAX
+from seat_env.laws.spec import make_law
+from seat_env.sensors import OBS
 
 
 def obs(a_seat=0.0, a_base=0.0, x=0.0, v=0.0, v_abs=0.0, u_prev=0.0):
-    o = np.zeros(NO)
-    o[O_A_SEAT], o[O_A_BASE], o[O_X_REL], o[O_V_REL], o[O_V_ABS], o[O_U_PREV] = a_seat, a_base, x, v, v_abs, u_prev
+    o = np.zeros(OBS.size)
+    o[OBS.a_seat], o[OBS.a_base], o[OBS.x_rel], o[OBS.v_rel], o[OBS.v_abs], o[OBS.u_prev] = (a_seat, a_base, x, v,
+                                                                                              v_abs, u_prev)
     return o
 
 
 def u_of(spec, o):
-    state = np.zeros(max(1, spec.state_size))
-    law_reset(spec.params, state, o)
-    return law_step(spec.params, state, o)
+    state = np.zeros(spec.law_state_size())
+    law_start(spec.law(), o, state)
+    return law_u(spec.law(), o, state)
 
 
 def test_add_damps_while_damping_lowers_the_seat_acceleration(paper):
@@ -63,14 +65,19 @@ def test_hybrid_and_groundhook(paper):
         assert u_of(sky, obs(v=v, v_abs=va)) == pytest.approx(skyhook_u(va, v, paper.g_sky, paper.u_min, paper.u_max))
 
 
-def test_the_paper_laws_run_unchanged_in_the_dispatcher(paper):
-    from seat_env.control import law_u
-    from seat_env.simulate import Controller
+def test_the_paper_laws_run_unchanged_in_a_mixed_batch(paper):
+    """A paper law's row padded to the longest law's (as in a batch with the MPC)
+    gives the same voltage as its own row, and the laws keep their slots."""
+    from seat_env.simulate import Controller, law_rows
 
-    for c in (Controller("constant", u=3.0), Controller("skyhook", g_sky=300.0),
-              Controller("guard", x_guard=0.006, guard_on_skyhook=True, g_sky=300.0)):
+    cs = [Controller("constant", u=3.0), Controller("skyhook", g_sky=300.0),
+          Controller("guard", x_guard=0.006, guard_on_skyhook=True, g_sky=300.0)]
+    L, n_state = law_rows(cs + [make_law("mpc", paper)], [paper] * 4)
+    assert n_state == mpc.NS_MPC and L.shape[1] == mpc.NP_MPC > LAW.size
+    for k, c in enumerate(cs):
+        assert np.array_equal(L[k, :LAW.size], c.law(paper)) and not L[k, LAW.size:].any()
         for o in (obs(x=0.008, v=0.1, v_abs=0.05), obs(x=-0.002, v=0.3, v_abs=-0.1)):
-            assert u_of(classic_law(c, paper), o) == law_u(c.law(paper), o)
+            assert law_u(L[k], o, np.zeros(n_state)) == law_u(c.law(paper), o, np.zeros(0))
 
 
 def test_clipped_optimal_follows_dykes_rule(paper):
@@ -92,7 +99,7 @@ def test_clipped_optimal_follows_dykes_rule(paper):
 
 def test_damper_observer_is_eq5_exactly(paper):
     spec = make_law("mpc", paper)
-    Ls = np.zeros(spec.state_size)
+    Ls = np.zeros(spec.law_state_size())
     o = obs(u_prev=4.0)
     DO.observer_reset(spec.params, mpc.M_OBS, Ls, mpc.MS_OBS, o)
     for n in range(1, 6):
@@ -117,21 +124,21 @@ def test_ar_prediction_iterates_the_model():
 
 def _plan_choice(spec, o):
     """The first voltage of the cheapest plan, by evaluating every plan in full."""
-    Lp = spec.params
-    Ls = np.zeros(spec.state_size)
-    law_reset(Lp, Ls, o)
-    u = law_step(Lp, Ls, o)
+    Lp = spec.law()
+    Ls = np.zeros(spec.law_state_size())
+    law_start(Lp, o, Ls)
+    u = law_u(Lp, o, Ls)
     from seat_env.plant import kernel as K
 
-    Pt = K.p_tuple(Ls[mpc.MS_P:mpc.MS_P + K.NP])
+    Pt = K.p_tuple(Ls[mpc.MS_P:mpc.MS_P + K.PARAM.size])
     H = int(Lp[mpc.M_H])
     pred = Ls[mpc.MS_PRED:mpc.MS_PRED + H + 1].copy()
-    y0 = (o[O_X_REL], o[O_V_REL], Ls[mpc.MS_OBS + DO.OS_Z], Ls[mpc.MS_OBS + DO.OS_I], 0.0, 0.0, 0.0, 0.0, 0.0)
+    y0 = (o[OBS.x_rel], o[OBS.v_rel], Ls[mpc.MS_OBS + DO.OS_Z], Ls[mpc.MS_OBS + DO.OS_I], 0.0, 0.0, 0.0, 0.0, 0.0)
     n_sub = int(Lp[mpc.M_NSUB])
     costs = {}
     for q in range(int(Lp[mpc.M_NLEV])):
         ua = Lp[mpc.M_LEV + q]
-        for ub in [ua] + ([Lp[2]] if ua < Lp[2] else []):
+        for ub in [ua] + ([Lp[LP_U_MAX]] if ua < Lp[LP_U_MAX] else []):
             costs[(ua, ub)] = mpc.plan_cost(y0, Pt, pred, ua, ub, int(Lp[mpc.M_NFIRST]), H, n_sub,
                                             Lp[mpc.M_TC] / n_sub, Lp[mpc.M_XB], Lp[mpc.M_WX], math.inf)
     return u, costs
@@ -153,42 +160,45 @@ def test_mpc_applies_the_first_voltage_of_its_cheapest_plan(paper):
 def test_mpc_estimates_the_load_it_is_not_told(paper):
     from seat_env.excitation import white_noise_batch
     from seat_env.filters import highpass_pole
-    from seat_env.laws import rollout as R
     from seat_env.plant import kernel as K
-    from seat_env.simulate import NE, padded_wd_sos
+    from seat_env.simulate import LOOP_STATE, TALLY, padded_wd_sos, rollout_tally
 
     a = white_noise_batch([1.36], 20.0, 1000.0, [7])[0]
     for load in (55.0, 90.0):
         spec = make_law("mpc", paper, x_bound=0.01)
         P = K.pack(paper, load)
         S = K.new_state(P[None], 1e-3)[0]
-        Ls = np.zeros(spec.state_size)
-        R.law_run(S, np.zeros(NE), P, a, 1e-3, 1, 10, spec.params, Ls, padded_wd_sos(1000.0).reshape(18),
-                  highpass_pole(0.05, 1e-3), 2000, np.zeros(R.NRB))
-        assert Ls[mpc.MS_P + K.P_M_SEAT] == pytest.approx(paper.m_frame + load, rel=0.02)
+        E = np.zeros(LOOP_STATE.size + spec.law_state_size())
+        rollout_tally(S, E, P, a, 1e-3, 1, 10, spec.law(), padded_wd_sos(1000.0).reshape(18),
+                      highpass_pole(0.05, 1e-3), 2000, np.zeros(TALLY.size))
+        m_hat = E[LOOP_STATE.law_state + mpc.MS_P + K.PARAM.m_seat]
+        assert m_hat == pytest.approx(paper.m_frame + load, rel=0.02)
 
 
-def test_batched_rollout_equals_the_recorded_path(paper):
+def test_tallied_rollout_equals_the_recorded_path(paper):
+    """One law dispatch, two outputs: the criteria tallied in the loop equal those of the
+    recorded run (paper laws and stateful laws alike, mixed in one batch)."""
     from seat_env.excitation import white_noise_batch
-    from seat_env.laws.rollout import run_laws
-    from seat_env.simulate import Controller, Setup, rollout_criteria
+    from seat_env.simulate import Controller, Setup, rollout_criteria, tally_criteria
 
     exc = white_noise_batch([1.91, 1.91], 8.0, 1000.0, [3, 4])
     setup = Setup(fs=1000.0, control_hz=100.0)
-    cs = [Controller("constant", u=0.0), Controller("skyhook", g_sky=300.0), Controller("guard", x_guard=0.006)]
-    ref = rollout_criteria(paper, [90.0] * 6, [exc[j] for c in cs for j in range(2)], [c for c in cs for _ in range(2)],
-                           setup)
-    out = run_laws(paper, [90.0] * 6, exc, [0, 1] * 3, [classic_law(c, paper) for c in cs for _ in range(2)], setup)
+    cs = [Controller("constant", u=0.0), Controller("skyhook", g_sky=300.0), Controller("guard", x_guard=0.006),
+          make_law("add", paper, u_on=1.0), make_law("lqg", paper, q_x=1.0), make_law("mpc", paper, x_bound=0.008)]
+    laws = [c for c in cs for _ in range(2)]
+    ref = rollout_criteria(paper, [90.0] * len(laws), [exc[j] for _ in cs for j in range(2)], laws, setup)
+    out = tally_criteria(paper, [90.0] * len(laws), exc, [0, 1] * len(cs), laws, setup)
     assert np.allclose(out["tfe"], [r.tfe for r in ref], rtol=1e-12, atol=0)
     assert np.array_equal(out["s_tx_mm"], [r.s_tx_mm for r in ref])
+    assert len(set(np.round(out["tfe"], 6))) == len(laws)          # every law and seed is its own run
 
 
 @pytest.mark.parametrize("spec", ["add:u_on=1", "sh-add:f_cross=2,u_on=1", "groundhook:gain=200",
                                   "hybrid:gain=300,alpha=0.5", "lqg:q_x=1", "mpc:x_bound=0.008"])
 def test_each_law_is_an_agent_equal_to_its_batched_run(paper, spec):
-    from agents.base import load_agent
-    from agents.evaluate import run_episode
-    from agents.laws import parse_law_spec
+    from seat_env.agents.registry import load_agent
+    from seat_env.agents.evaluate import run_episode
+    from seat_env.agents.laws import parse_law_spec
     from seat_env.benchmark.excitations import benchmark_excitations
     from seat_env.benchmark.families import Entry
     from seat_env.benchmark.front import policy_seeds, sweep_point
@@ -206,7 +216,7 @@ def test_each_law_is_an_agent_equal_to_its_batched_run(paper, spec):
 
 
 def test_law_agents_refuse_bad_settings(paper):
-    from agents.base import load_agent
+    from seat_env.agents.registry import load_agent
     from seat_env.errors import InputError
 
     for spec, words in (("mpc:bound=3", "unknown setting 'bound'"), ("add:u_on=x", "must be a number"),

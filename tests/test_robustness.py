@@ -12,7 +12,7 @@ from seat_env.plant.effects import EFFECTS
 
 from conftest import ROOT
 
-BEST = ROOT / "agents" / "pretrained" / "best.zip"
+BEST = ROOT / "seat_env" / "agents" / "pretrained" / "best.zip"
 QUICK = dict(seeds=[31001], duration_s=3.0, loads=(90.0,), rms_values=(1.36,), progress=False, limit="off")
 
 
@@ -77,7 +77,7 @@ def test_benchmark_robustness_cli(tmp_path, capsys):
 
 
 def test_model_card_has_the_robustness_table():
-    from agents.model_card import robustness_section
+    from seat_env.agents.model_card import robustness_section
 
     good, bad = _est(0.02, 0.01, 0.03), _est(-0.02, -0.03, -0.01)
     rows = [{"plant": pl, "load_kg": m, "rms_ms2": r, **({"margin": e["value"], "ci": e["ci"]})}
@@ -86,13 +86,13 @@ def test_model_card_has_the_robustness_table():
     res = {"seeds": [41001, 41008], "duration_s": 60.0, "rows": rows,
            "plants": [{"plant": "nominal", **verdict([good] * 4)},
                       {"plant": "control_delay delay_s=0.03", **verdict([bad] * 4)}]}
-    text = "\n".join(robustness_section(res, "agents/pretrained/robust.zip"))
+    text = "\n".join(robustness_section(res, "seat_env/agents/pretrained/robust.zip"))
     cell = "+0.020 [+0.010, +0.030]"
     assert f"| nominal | {cell} | {cell} | {cell} | {cell} | 4/4 | 0 | meets |" in text
     assert "| 0/4 | 4 | **fails** |" in text and "met on 1 of 2 plants" in text
 
 
-ROBUST = ROOT / "agents" / "pretrained" / "robust.zip"
+ROBUST = ROOT / "seat_env" / "agents" / "pretrained" / "robust.zip"
 
 
 @pytest.mark.skipif(not ROBUST.exists(), reason="no shipped robust policy in this checkout")
@@ -100,7 +100,7 @@ def test_the_robust_policy_is_randomised_and_beats_the_front_with_a_delay(paper)
     """The README's table in small: with a 40 ms delay, at 90 kg and 1.36 m/s^2 below the classical front
     recomputed on that plant (+0.031 over two 120 s seeds, +0.009 on this 30 s one)."""
     pytest.importorskip("stable_baselines3")
-    from agents.policy import read_metadata
+    from seat_env.agents.policy import read_metadata
     from seat_env.benchmark.robustness import run_robustness
 
     meta = read_metadata(ROBUST)
@@ -114,7 +114,7 @@ def test_the_robust_policy_is_randomised_and_beats_the_front_with_a_delay(paper)
 
 
 def test_a_card_is_rescored_with_intervals_and_keeps_its_header(tmp_path):
-    from agents.model_card import refresh_card
+    from seat_env.agents.model_card import refresh_card
 
     card = tmp_path / "CARD.md"
     card.write_text("# Model card: `x.zip`\n\n- **Selection**: by hand\n\n## Evaluation (old)\n\nold table\n")

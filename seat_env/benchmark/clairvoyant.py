@@ -100,7 +100,7 @@ def limit_for_excitation(params: PlantParams, load_kg: float, a_base: np.ndarray
     n_u = (a_base.size - 1 + spc - 1) // spc
     u = np.full(n_u, params.u_min)
     passive = replay_arrays(params, load_kg, a_base, _samples(u, spc, a_base.size), fs, setup.internal_hz)
-    x_max = float(np.max(np.abs(passive[:, K.R_X])))
+    x_max = float(np.max(np.abs(passive[:, K.TRAJECTORY.x_rel])))
     rows = []
     for f in sorted(fractions, reverse=True):
         prob = _Problem(M, a_base, spc, fs, f * x_max)
@@ -109,7 +109,7 @@ def limit_for_excitation(params: PlantParams, load_kg: float, a_base: np.ndarray
                                 options={"maxiter": int(maxiter), "maxcor": 20, "ftol": 1e-12, "gtol": 1e-9})
         u = np.clip(res.x, params.u_min, params.u_max)
         rec = replay_arrays(params, load_kg, a_base, _samples(u, spc, a_base.size), fs, setup.internal_hz)
-        crit = metrics.criteria(a_base, rec[:, K.R_A_SEAT], rec[:, K.R_X], fs)
+        crit = metrics.criteria(a_base, rec[:, K.TRAJECTORY.a_seat], rec[:, K.TRAJECTORY.x_rel], fs)
         model_tfe = float(np.sqrt(np.mean(signal.sosfilt(prob.sos, prob.a_seat)[prob.n0:] ** 2) / prob.wr2))
         rows.append({"fraction": float(f), "bound_mm": f * x_max * 1e3, "tfe": crit.tfe, "s_tx_mm": crit.s_tx_mm,
                      "model_tfe": model_tfe, "iterations": int(res.nit), "mean_u": float(np.mean(u))})

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from ..laws.spec import LawSpec, classic_law, make_law
+from ..laws.spec import LawSpec, make_law
 from ..simulate import Controller
 
 CLASSICAL = ("constant", "skyhook")
@@ -44,25 +44,25 @@ FRONTS = {"envelope": FAMILIES, "classical": CLASSICAL, "guard": GUARDS, "add": 
 @dataclass(frozen=True)
 class Entry:
     """One swept controller: its family, a short label of its setting, the settings
-    themselves and the law to run."""
+    themselves and the law to run (a paper law or one of :mod:`seat_env.laws`)."""
 
     family: str
     label: str
     setting: dict[str, Any]
-    law: LawSpec
+    law: Controller | LawSpec
 
 
 def _classic(params) -> list[Entry]:
     lo, hi, g0 = params.u_min, params.u_max, params.g_sky
     lim = dict(u_min=lo, u_max=hi)
-    out = [Entry("constant", f"{u:g} V", {"u": float(u)}, classic_law(Controller("constant", u=float(u), **lim), params))
+    out = [Entry("constant", f"{u:g} V", {"u": float(u)}, Controller("constant", u=float(u), **lim))
            for u in np.linspace(lo, hi, 41)]
-    out += [Entry("skyhook", f"g {g:.4g}", {"g_sky": float(g)},
-                  classic_law(Controller("skyhook", g_sky=float(g), **lim), params)) for g in np.geomspace(5.0, 5000.0, 25)]
+    out += [Entry("skyhook", f"g {g:.4g}", {"g_sky": float(g)}, Controller("skyhook", g_sky=float(g), **lim))
+            for g in np.geomspace(5.0, 5000.0, 25)]
     for x in np.linspace(0.002, 0.014, 13):
         for fam, on_sky in (("guard", False), ("guard+skyhook", True)):
             c = Controller("guard", x_guard=float(x), guard_on_skyhook=on_sky, g_sky=g0, **lim)
-            out.append(Entry(fam, f"{x * 1e3:.0f} mm", {"x_guard": float(x)}, classic_law(c, params)))
+            out.append(Entry(fam, f"{x * 1e3:.0f} mm", {"x_guard": float(x)}, c))
     return out
 
 

@@ -4,7 +4,7 @@ confidence intervals (``seat-env benchmark controllers``).
 
 At each load x intensity every swept controller (:mod:`seat_env.benchmark.families`)
 runs on the same excitations, one per seed, in the batched kernel
-(:mod:`seat_env.laws.rollout`); the policy runs them in the env. The statistics
+(:func:`seat_env.simulate.tally_criteria`); the policy runs them in the env. The statistics
 (:mod:`seat_env.benchmark.intervals`) are paired over seeds: a margin is the front
 at the candidate's mean stroke minus its mean TFE, its interval a bootstrap over
 seeds. A policy **meets the bar** when it is below the envelope with 95 %
@@ -14,15 +14,15 @@ with 95 % confidence (upper bound < 0) at none.
 
 from __future__ import annotations
 
-import sys
 import time
 from typing import Any, Sequence
 
 import numpy as np
 
 from ..memory import check_memory
-from ..params import load_params
-from ..simulate import Setup
+from ..presets import load_params
+from ..progress import Progress
+from ..simulate import Setup, tally_criteria
 from . import clairvoyant
 from .excitations import benchmark_excitations
 from .families import CLASSICAL, FAMILIES, FRONTS, GUARDS, causal_sweep
@@ -34,16 +34,16 @@ FRONT_RMS = (1.02, 1.36, 1.91)
 FRONT_SEEDS = tuple(range(31001, 31009))
 FRONT_DURATION_S = 120.0
 LIMIT_GROUP = "limit"
+#: What a result says about the limit it used.
+LIMIT_META = ("key", "method", "fractions", "maxiter", "cpu_s", "wall_s")
 
 
 def sweep_point(sim, load: float, exc: np.ndarray, entries, setup: Setup) -> list[dict[str, Any]]:
     """Every entry on every excitation row: per controller its per-seed TFE and stroke and their means."""
-    from ..laws.rollout import run_laws
-
     n = exc.shape[0]
     laws = [e.law for e in entries for _ in range(n)]
     order = np.random.default_rng(0).permutation(len(laws))      # mix the costly laws over the threads
-    res = run_laws(sim, [load] * len(laws), exc, [int(b) % n for b in order], [laws[b] for b in order], setup)
+    res = tally_criteria(sim, [load] * len(laws), exc, [int(b) % n for b in order], [laws[b] for b in order], setup)
     tfe = np.empty(len(laws))
     stx = np.empty(len(laws))
     tfe[order], stx[order] = res["tfe"], res["s_tx_mm"]
@@ -173,10 +173,9 @@ def run_front_benchmark(policy: str | None = None, plant: str = "paper", seeds: 
     (PlantParams, default: the preset) the plant they run on. ``agent``: an already
     loaded policy instead of ``policy``. ``limit``: ``cached`` (use the cache, the
     nominal one ships), ``compute`` (compute what the cache lacks: hours), ``off``."""
-    from .._agents import agents_module
+    from ..agents.registry import load_agent
 
     t0, c0 = time.time(), time.process_time()
-    say = (lambda m: print(f"  {m}", file=sys.stderr, flush=True)) if progress else None
     seeds = list(seeds or FRONT_SEEDS)
     duration_s = float(duration_s or FRONT_DURATION_S)
     params = load_params(plant)
@@ -185,32 +184,21 @@ def run_front_benchmark(policy: str | None = None, plant: str = "paper", seeds: 
                  f"benchmark: {len(seeds)} seeds x {len(rms_values)} intensities x {duration_s:g} s",
                  "shorten --duration or give fewer --seeds")
     if agent is None and policy:
-        agent = agents_module("base").load_agent(policy, params)
+        agent = load_agent(policy, params)
     env_kwargs = {"plant": sim, "episode_s": duration_s}
     exc, control_hz = benchmark_excitations(env_kwargs, rms_values, seeds)
     setup = Setup(fs=1000.0, control_hz=control_hz)
-    entries = causal_sweep(params, control_hz, families=families)
-    lim = _limit_for(sim, plant, loads, rms_values, seeds, duration_s, setup, exc, limit, say) \
+    bar = Progress(len(loads) * len(rms_values), "benchmark controllers", "point", enabled=progress)
+    lim = _limit_for(sim, plant, loads, rms_values, seeds, duration_s, setup, exc, limit, bar.note) \
         if truth is None else None
-    run_episode = agents_module("evaluate").run_episode
-    points = []
-    for load in loads:
-        for r in rms_values:
-            point: dict[str, Any] = {"load_kg": float(load), "rms_ms2": float(r),
-                                     "controllers": sweep_point(sim, load, exc[float(r)], entries, setup)}
-            point["limit"] = _limit_rows(lim, load, r)
-            point["families"] = family_stats(point)
-            if agent is not None:
-                t, s = policy_seeds(agent, env_kwargs, exc[float(r)], load, seeds, run_episode)
-                point["policy"] = policy_stats(point, t, s)
-            points.append(point)
-            if say:
-                say(f"{load:g} kg, {r:.2f} m/s^2 done ({time.time() - t0:.0f} s)")
+    entries = causal_sweep(params, control_hz, families=families)
+    points = [front_point(sim, load, r, exc[float(r)], entries, setup, lim, agent, env_kwargs, seeds, bar)
+              for load in loads for r in rms_values]
+    bar.close()
     result: dict[str, Any] = {"plant": plant, "seeds": seeds, "duration_s": duration_s, "control_hz": control_hz,
-                              "confidence": 0.95, "families": list(families), "fronts": {k: list(v) for k, v in
-                                                                                         FRONTS.items()},
-                              "limit": None if lim is None else {k: lim[k] for k in ("key", "method", "fractions",
-                                                                                     "maxiter", "cpu_s", "wall_s")},
+                              "confidence": 0.95, "families": list(families),
+                              "fronts": {k: list(v) for k, v in FRONTS.items()},
+                              "limit": None if lim is None else {k: lim[k] for k in LIMIT_META},
                               "points": points, "policy": policy}
     if agent is not None:
         result["summary"] = summarise(points)
@@ -222,13 +210,31 @@ def run_front_benchmark(policy: str | None = None, plant: str = "paper", seeds: 
     return result
 
 
+def front_point(sim, load: float, rms: float, exc: np.ndarray, entries, setup: Setup, lim: dict | None, agent,
+                env_kwargs: dict, seeds: Sequence[int], bar: Progress) -> dict[str, Any]:
+    """One load x intensity: every entry's per-seed results, the limit's, each
+    family's statistics and (with an ``agent``) the policy's margins."""
+    from ..agents.evaluate import run_episode
+
+    point: dict[str, Any] = {"load_kg": float(load), "rms_ms2": float(rms),
+                             "controllers": sweep_point(sim, load, exc, entries, setup)}
+    point["limit"] = _limit_rows(lim, load, rms)
+    point["families"] = family_stats(point)
+    if agent is not None:
+        t, s = policy_seeds(agent, env_kwargs, exc, load, seeds, run_episode)
+        point["policy"] = policy_stats(point, t, s)
+    bar.note(f"{load:g} kg, {rms:.2f} m/s^2 done")
+    bar.update()
+    return point
+
+
 def restate(result: dict[str, Any], limit_record: dict | None = None) -> dict[str, Any]:
     """``result`` with every statistic recomputed from its per-seed data (and the limit
     of ``limit_record``, when given): what a run of the benchmark with that limit cached
     gives, without running the controllers again."""
     out = {**result, "points": []}
     if limit_record is not None:
-        out["limit"] = {k: limit_record[k] for k in ("key", "method", "fractions", "maxiter", "cpu_s", "wall_s")}
+        out["limit"] = {k: limit_record[k] for k in LIMIT_META}
     for p in result["points"]:
         q = {k: v for k, v in p.items() if k not in ("families", "policy")}
         if limit_record is not None:

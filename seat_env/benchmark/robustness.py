@@ -12,14 +12,15 @@ plant's truth. A plant meets the bar when the policy is below the envelope with
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
-from ..params import PlantParams, load_params
+from ..params import PlantParams
+from ..progress import Progress
 from ..plant.effects import EFFECTS, apply_effects, parse_effect_spec
+from ..presets import load_params
 from .front import FRONT_LOADS, FRONT_RMS, above, below, policy_seeds, policy_stats, run_front_benchmark
 from .intervals import finite
 
@@ -63,16 +64,17 @@ def run_robustness(policy: str | Sequence[str], plant: str = "paper", plants: li
     """One result per policy (``policy`` a path or a list of paths: the fronts, the
     costly part, are computed once per plant for all of them); ``fronts`` keeps each
     plant's controllers with their per-seed results (any statistic can be recomputed)."""
-    from .._agents import agents_module
+    from ..agents.evaluate import run_episode
+    from ..agents.registry import load_agent
 
-    run_episode = agents_module("evaluate").run_episode
     policies = [policy] if isinstance(policy, (str, Path)) else list(policy)
     model = load_params(plant)
-    agents = [agents_module("base").load_agent(str(p), model) for p in policies]
+    agents = [load_agent(str(p), model) for p in policies]
     plants = plants if plants is not None else default_plants(model)
     rows: list[list[dict]] = [[] for _ in agents]
     per_plant: list[list[dict]] = [[] for _ in agents]
     fronts: dict[str, list[dict]] = {}
+    bar = Progress(len(plants) * len(agents), "benchmark robustness", "plant x policy", enabled=progress, lazy=True)
     for label, spec, truth in plants:
         res = run_front_benchmark(plant=plant, seeds=seeds, duration_s=duration_s, loads=loads, rms_values=rms_values,
                                   progress=False, truth=truth, agent=agents[0], limit="off")
@@ -99,9 +101,9 @@ def run_robustness(policy: str | Sequence[str], plant: str = "paper", plants: li
                                 "front_extrapolated": e["extrapolated"],
                                 "margins": {n: {"value": m["value"], "ci": m["ci"]} for n, m in q["margins"].items()}})
             per_plant[k].append({"plant": label, "spec": spec, **verdict(ests)})
-            if progress:
-                print(f"  {label}: {policies[k]}: worst margin {min(e['value'] for e in ests):+.3f}", file=sys.stderr,
-                      flush=True)
+            bar.note(f"{label}: {policies[k]}: worst margin {min(e['value'] for e in ests):+.3f}")
+            bar.update()
+    bar.close()
     out = [{"policy": str(p), "model": plant, "seeds": res["seeds"], "duration_s": res["duration_s"],
             "control_hz": res["control_hz"], "front": "envelope", "confidence": 0.95,
             "plants": per_plant[k], "rows": rows[k], "all_plants_meet_bar": all(x["meets_bar"] for x in per_plant[k])}
@@ -149,9 +151,9 @@ def format_robustness(result: dict) -> str:
 
 def plot_robustness(result: dict, path: str) -> None:
     from ..atomic import atomic_write
-    from ..plotting import _pyplot
+    from ..plotting import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     rows = result["rows"]
     points = sorted({(r["load_kg"], r["rms_ms2"]) for r in rows})
     fig, ax = plt.subplots(figsize=(8.0, 4.2))

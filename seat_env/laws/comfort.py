@@ -25,9 +25,8 @@ from __future__ import annotations
 
 from numba import njit
 
-from ..control import saturate
-from ..sensors import O_A_SEAT, O_V_ABS, O_V_REL
-from .layout import LP_BODY, LP_U_MAX, LP_U_MIN
+from ..sensors import OBS
+from .layout import LP_BODY, LP_U_MAX, LP_U_MIN, saturate
 
 #: ADD: on-voltage of the two-state form (V) and gain of the proportional form
 #: ``u = g_add |a_seat|`` (V s^2/m; used when > 0)
@@ -42,9 +41,9 @@ NP_COMFORT = LP_BODY + 2
 @njit(cache=True)
 def add_u(Lp, Ls, obs):
     """ADD: ``u_on`` (or ``g_add |a_seat|``) while ``a_seat v_rel > 0``, else ``u_min``."""
-    a = obs[O_A_SEAT]
+    a = obs[OBS.a_seat]
     lo, hi = Lp[LP_U_MIN], Lp[LP_U_MAX]
-    if a * obs[O_V_REL] > 0.0:
+    if a * obs[OBS.v_rel] > 0.0:
         u = Lp[ADD_GAIN] * abs(a) if Lp[ADD_GAIN] > 0.0 else Lp[ADD_U_ON]
     else:
         u = lo
@@ -54,7 +53,7 @@ def add_u(Lp, Ls, obs):
 @njit(cache=True)
 def sh_add_u(Lp, Ls, obs):
     """Mixed SH-ADD, two-state: ``u_on`` when the selected law asks for damping."""
-    a, v_abs, v_rel = obs[O_A_SEAT], obs[O_V_ABS], obs[O_V_REL]
+    a, v_abs, v_rel = obs[OBS.a_seat], obs[OBS.v_abs], obs[OBS.v_rel]
     alpha = Lp[SHADD_ALPHA]
     if a * a - alpha * alpha * v_abs * v_abs <= 0.0:
         on = v_abs * v_rel > 0.0
@@ -68,7 +67,7 @@ def sh_add_u(Lp, Ls, obs):
 def hybrid_u(Lp, Ls, obs):
     """Hybrid sky/groundhook (groundhook at ``alpha_h = 0``); ``u_min`` when neither
     part asks for damping."""
-    v_abs, v_rel = obs[O_V_ABS], obs[O_V_REL]
+    v_abs, v_rel = obs[OBS.v_abs], obs[OBS.v_rel]
     v_b = v_abs - v_rel
     s_sky = abs(v_abs) if v_abs * v_rel >= 0.0 else 0.0
     s_gnd = abs(v_b) if -v_b * v_rel >= 0.0 else 0.0

@@ -17,11 +17,11 @@ import numpy as np
 from numba import njit
 
 from ..plant import kernel as K
-from ..sensors import O_U_PREV, O_V_REL, O_X_REL
+from ..sensors import OBS
 
 #: offsets inside the observer's parameter block and state block
 OP_DECAY, OP_K_MR, OP_H_Z, OP_P = 0, 1, 2, 3
-NOP = OP_P + K.NP
+NOP = OP_P + K.PARAM.size
 OS_Z, OS_I, OS_V_PREV = 0, 1, 2
 NOS = 3
 #: Euler sub-steps of eq. (3) per control step
@@ -42,7 +42,7 @@ def pack(params, design_load_kg: float, control_dt: float) -> np.ndarray:
 @njit(cache=True, inline="always")
 def kernel_params(Lp, base):
     """The kernel parameter vector inside the observer's block."""
-    return Lp[base + OP_P:base + OP_P + K.NP]
+    return Lp[base + OP_P:base + OP_P + K.PARAM.size]
 
 
 @njit(cache=True, inline="always")
@@ -50,7 +50,7 @@ def observer_reset(Lp, base, Ls, sbase, obs):
     """Damper at rest: ``z = 0``, ``i = 0`` (the plant starts from zeros)."""
     Ls[sbase + OS_Z] = 0.0
     Ls[sbase + OS_I] = 0.0
-    Ls[sbase + OS_V_PREV] = obs[O_V_REL]
+    Ls[sbase + OS_V_PREV] = obs[OBS.v_rel]
 
 
 @njit(cache=True, inline="always")
@@ -59,7 +59,7 @@ def observer_update(Lp, base, Ls, sbase, obs):
     ``obs[u_prev]``, its relative velocity taken linear between the two samples)."""
     P = kernel_params(Lp, base)
     v0 = Ls[sbase + OS_V_PREV]
-    v1 = obs[O_V_REL]
+    v1 = obs[OBS.v_rel]
     z = Ls[sbase + OS_Z]
     h = Lp[base + OP_H_Z]
     for j in range(Z_SUBSTEPS):
@@ -67,7 +67,7 @@ def observer_update(Lp, base, Ls, sbase, obs):
         _, dz = K.damper_force(0.0, v, z, 0.0, P)      # eq. (3): dz depends on v and z only
         z += h * dz
     decay = Lp[base + OP_DECAY]
-    Ls[sbase + OS_I] = decay * Ls[sbase + OS_I] + (1.0 - decay) * Lp[base + OP_K_MR] * obs[O_U_PREV]
+    Ls[sbase + OS_I] = decay * Ls[sbase + OS_I] + (1.0 - decay) * Lp[base + OP_K_MR] * obs[OBS.u_prev]
     Ls[sbase + OS_Z] = z
     Ls[sbase + OS_V_PREV] = v1
 
@@ -75,6 +75,6 @@ def observer_update(Lp, base, Ls, sbase, obs):
 @njit(cache=True, inline="always")
 def damper_force_estimate(Lp, base, Ls, sbase, obs):
     """Eq. (2) at the measured ``x_rel``, ``v_rel`` and the estimated ``z``, ``i``."""
-    f_mr, _ = K.damper_force(obs[O_X_REL], obs[O_V_REL], Ls[sbase + OS_Z], Ls[sbase + OS_I],
+    f_mr, _ = K.damper_force(obs[OBS.x_rel], obs[OBS.v_rel], Ls[sbase + OS_Z], Ls[sbase + OS_I],
                              kernel_params(Lp, base))
     return f_mr

@@ -29,7 +29,7 @@ from numba import njit
 from scipy import linalg, signal
 
 from ..metrics import wd_sos
-from ..sensors import O_A_BASE, O_A_SEAT, O_V_REL, O_X_REL
+from ..sensors import OBS
 from . import damper_observer as DO
 from .layout import LP_BODY, LP_U_MAX, LP_U_MIN
 
@@ -130,20 +130,20 @@ def lqg_u(Lp, Ls, obs):
     """Dyke's clipped-optimal voltage (module docstring)."""
     DO.observer_update(Lp, G_OBS, Ls, GS_OBS, obs)
     # Kalman update of the base model on the measured a_base
-    innov = obs[O_A_BASE]
+    innov = obs[OBS.a_base]
     for j in range(ND):
         innov -= Lp[G_CD + j] * Ls[GS_D + j]
     d0 = Ls[GS_D] + Lp[G_L] * innov
     d1 = Ls[GS_D + 1] + Lp[G_L + 1] * innov
     # the Wd filter consumes the newest a_seat
-    a = obs[O_A_SEAT]
+    a = obs[OBS.a_seat]
     w = np.empty(NW)
     for r in range(NW):
         s = Lp[G_BW + r] * a
         for q in range(NW):
             s += Lp[G_AW + r * NW + q] * Ls[GS_W + q]
         w[r] = s
-    f_c = -(Lp[G_K] * obs[O_X_REL] + Lp[G_K + 1] * obs[O_V_REL])
+    f_c = -(Lp[G_K] * obs[OBS.x_rel] + Lp[G_K + 1] * obs[OBS.v_rel])
     for r in range(NW):
         Ls[GS_W + r] = w[r]
         f_c -= Lp[G_K + 2 + r] * w[r]

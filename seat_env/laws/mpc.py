@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 
 from ..plant import kernel as K
-from ..sensors import O_A_BASE, O_A_SEAT, O_V_REL, O_X_REL
+from ..sensors import OBS
 from . import damper_observer as DO
 from .arpredict import ar_predict
 from .layout import LP_BODY, LP_U_MAX
@@ -60,7 +60,7 @@ MS_PRED = MS_HIST + MAX_AR
 MS_SUM_AA = MS_PRED + MAX_H + 1
 MS_SUM_AF = MS_SUM_AA + 1
 MS_P = MS_SUM_AF + 1
-NS_MPC = MS_P + K.NP
+NS_MPC = MS_P + K.PARAM.size
 #: time constant of the mass estimate's forgetting, s
 MASS_MEMORY_S = 20.0
 
@@ -89,9 +89,9 @@ def pack(params, design_load_kg: float, horizon: int, n_sub: int, n_first: int, 
 def mpc_reset(Lp, Ls, obs):
     DO.observer_reset(Lp, M_OBS, Ls, MS_OBS, obs)
     for j in range(MAX_AR):
-        Ls[MS_HIST + j] = obs[O_A_BASE]
+        Ls[MS_HIST + j] = obs[OBS.a_base]
     P = DO.kernel_params(Lp, M_OBS)
-    for j in range(K.NP):
+    for j in range(K.PARAM.size):
         Ls[MS_P + j] = P[j]
     Ls[MS_SUM_AA] = Lp[M_PRIOR]
     Ls[MS_SUM_AF] = Lp[M_PRIOR]
@@ -104,16 +104,16 @@ def _update_mass(Lp, Ls, obs):
     ``a_seat``: ``m = m_d sum(a_model a_seat) / sum(a_seat^2)``, the prior as one
     sample of 1 m/s^2 at the design mass. Kept within 0.5-2 times the design mass."""
     P = DO.kernel_params(Lp, M_OBS)
-    y = (obs[O_X_REL], obs[O_V_REL], Ls[MS_OBS + DO.OS_Z], Ls[MS_OBS + DO.OS_I], 0.0, 0.0, 0.0, 0.0, 0.0)
-    _, a_model, _ = K.deriv(y, obs[O_A_BASE], 0.0, P)
-    a = obs[O_A_SEAT]
+    y = (obs[OBS.x_rel], obs[OBS.v_rel], Ls[MS_OBS + DO.OS_Z], Ls[MS_OBS + DO.OS_I], 0.0, 0.0, 0.0, 0.0, 0.0)
+    _, a_model, _ = K.deriv(y, obs[OBS.a_base], 0.0, P)
+    a = obs[OBS.a_seat]
     lam = Lp[M_FORGET]
     Ls[MS_SUM_AA] = lam * Ls[MS_SUM_AA] + a * a
     Ls[MS_SUM_AF] = lam * Ls[MS_SUM_AF] + a_model * a
     ratio = min(2.0, max(0.5, Ls[MS_SUM_AF] / Ls[MS_SUM_AA]))
-    m_design = P[K.P_M_SEAT]
-    Ls[MS_P + K.P_M_SEAT] = ratio * m_design
-    Ls[MS_P + K.P_INV_M_SEAT] = 1.0 / (ratio * m_design)
+    m_design = P[K.PARAM.m_seat]
+    Ls[MS_P + K.PARAM.m_seat] = ratio * m_design
+    Ls[MS_P + K.PARAM.inv_m_seat] = 1.0 / (ratio * m_design)
 
 
 @njit(cache=True, inline="always")
@@ -149,13 +149,13 @@ def mpc_u(Lp, Ls, obs):
     p = int(Lp[M_NAR])
     for j in range(p - 1, 0, -1):
         Ls[MS_HIST + j] = Ls[MS_HIST + j - 1]
-    Ls[MS_HIST] = obs[O_A_BASE]
+    Ls[MS_HIST] = obs[OBS.a_base]
     H = int(Lp[M_H])
     pred = Ls[MS_PRED:MS_PRED + H + 1]
-    pred[0] = obs[O_A_BASE]
+    pred[0] = obs[OBS.a_base]
     ar_predict(Lp[M_AR:M_AR + p], Ls[MS_HIST:MS_HIST + p], pred[1:])
-    Pt = K.p_tuple(Ls[MS_P:MS_P + K.NP])
-    y0 = (obs[O_X_REL], obs[O_V_REL], Ls[MS_OBS + DO.OS_Z], Ls[MS_OBS + DO.OS_I], 0.0, 0.0, 0.0, 0.0, 0.0)
+    Pt = K.p_tuple(Ls[MS_P:MS_P + K.PARAM.size])
+    y0 = (obs[OBS.x_rel], obs[OBS.v_rel], Ls[MS_OBS + DO.OS_Z], Ls[MS_OBS + DO.OS_I], 0.0, 0.0, 0.0, 0.0, 0.0)
     n_sub = int(Lp[M_NSUB])
     h = Lp[M_TC] / n_sub
     n_first = int(Lp[M_NFIRST])

@@ -2,8 +2,10 @@
 
 :func:`make_law` is the one place a law is configured; every setting comes from
 the model preset ``params`` (never from the plant a law is simulated on) and the
-keyword arguments. The result, :class:`LawSpec`, is what the batched rollout and the
-agents run.
+keyword arguments. The result, :class:`LawSpec`, is what the closed loop
+(:func:`seat_env.control.law_u`, through :mod:`seat_env.simulate`) and the agents
+run; it answers ``law(params)`` and ``law_state_size()`` as the paper's
+:class:`seat_env.simulate.Controller` does.
 """
 
 from __future__ import annotations
@@ -14,12 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from ..control import NL
 from ..excitation import PAPER_BAND_HZ
 from . import comfort, lqg, mpc
 from .arpredict import fit_ar
-from .layout import (LAW_ADD, LAW_CLASSIC, LAW_HYBRID, LAW_LQG, LAW_MPC, LAW_SH_ADD, LP_BODY, LP_CODE, LP_U_MAX,
-                     LP_U_MIN)
+from .layout import LAW, LAW_ADD, LAW_HYBRID, LAW_LQG, LAW_MPC, LAW_SH_ADD, LP_BODY, LP_CODE, LP_U_MAX, LP_U_MIN
 
 #: The load the model-based laws are designed for when none is given: the middle of
 #: the env's load range (the controllers are not told the load).
@@ -29,7 +29,7 @@ DESIGN_LOAD_KG = 72.5
 MPC_DEFAULTS = {"horizon_s": 0.2, "n_sub": 2, "first_s": 0.01, "levels": (0.0, 2.5, 10.0), "ar_order": 32,
                 "w_x": 1e9}
 
-KINDS = ("classic", "add", "sh-add", "groundhook", "hybrid", "lqg", "mpc")
+KINDS = ("add", "sh-add", "groundhook", "hybrid", "lqg", "mpc")
 
 
 @dataclass(frozen=True)
@@ -42,18 +42,20 @@ class LawSpec:
     state_size: int
     settings: dict[str, Any] = field(default_factory=dict)
 
+    def law(self, params=None) -> np.ndarray:
+        """The law's parameter vector (:data:`seat_env.laws.layout.LAW`); built from the
+        model preset, so the plant ``params`` it runs on change nothing."""
+        return self.params
+
+    def law_state_size(self) -> int:
+        """Slots of the state the law carries (:func:`seat_env.control.law_state_size`)."""
+        return self.state_size
+
 
 def _head(code: int, params, n: int) -> np.ndarray:
-    Lp = np.zeros(n)
+    Lp = np.zeros(max(n, LAW.size))
     Lp[LP_CODE], Lp[LP_U_MIN], Lp[LP_U_MAX] = code, params.u_min, params.u_max
     return Lp
-
-
-def classic_law(controller, params) -> LawSpec:
-    """A :class:`seat_env.simulate.Controller` (constant, sky-hook, guard) as a LawSpec."""
-    Lp = _head(LAW_CLASSIC, params, LP_BODY + NL)
-    Lp[LP_BODY:] = controller.law(params)
-    return LawSpec("classic", Lp, 1, {"controller": controller.meta(params)})
 
 
 def make_law(kind: str, params, control_hz: float = 100.0, band_hz=PAPER_BAND_HZ, **s) -> LawSpec:
@@ -72,19 +74,19 @@ def make_law(kind: str, params, control_hz: float = 100.0, band_hz=PAPER_BAND_HZ
         Lp = _head(LAW_ADD, params, comfort.NP_COMFORT)
         Lp[comfort.ADD_U_ON] = float(s.get("u_on", params.u_max))
         Lp[comfort.ADD_GAIN] = float(s.get("gain", 0.0))
-        return LawSpec(kind, Lp, 1, {k: float(s[k]) for k in ("u_on", "gain") if k in s})
+        return LawSpec(kind, Lp, 0, {k: float(s[k]) for k in ("u_on", "gain") if k in s})
     if kind == "sh-add":
         Lp = _head(LAW_SH_ADD, params, comfort.NP_COMFORT)
         Lp[comfort.SHADD_U_ON] = float(s.get("u_on", params.u_max))
         Lp[comfort.SHADD_ALPHA] = 2.0 * math.pi * float(s.get("f_cross", 2.0))
-        return LawSpec(kind, Lp, 1, {"u_on": float(Lp[comfort.SHADD_U_ON]), "f_cross": float(s.get("f_cross", 2.0))})
+        return LawSpec(kind, Lp, 0, {"u_on": float(Lp[comfort.SHADD_U_ON]), "f_cross": float(s.get("f_cross", 2.0))})
     if kind in ("groundhook", "hybrid"):
         Lp = _head(LAW_HYBRID, params, comfort.NP_COMFORT)
         alpha = 0.0 if kind == "groundhook" else float(s.get("alpha", 0.5))
         Lp[comfort.HYB_GAIN] = float(s.get("gain", params.g_sky))
         Lp[comfort.HYB_ALPHA] = alpha
         out = {"gain": float(Lp[comfort.HYB_GAIN])} | ({} if kind == "groundhook" else {"alpha": alpha})
-        return LawSpec(kind, Lp, 1, out)
+        return LawSpec(kind, Lp, 0, out)
     if kind == "lqg":
         q_x, r_f = float(s.get("q_x", 1.0)), float(s.get("r_f", 1e-3))
         Lp = _head(LAW_LQG, params, lqg.NP_LQG)
