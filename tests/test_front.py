@@ -32,7 +32,7 @@ def test_benchmark_controllers_cli(tmp_path, capsys):
     assert {c["family"] for c in p["controllers"]} == set(FAMILIES)
     assert all(len(c["tfe_seeds"]) == 2 for c in p["controllers"])
     mpc = p["families"]["mpc"]["margin_vs_guard"]
-    assert set(mpc) == {"value", "ci"} and len(mpc["ci"]) == 2
+    assert set(mpc) >= {"value", "ci", "best"} and len(mpc["ci"]) == 2
     assert "margin over the stroke-guard front" in res.stdout and "run time:" in res.stdout
 
 

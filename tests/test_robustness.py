@@ -133,3 +133,7 @@ def test_a_card_is_rescored_with_intervals_and_keeps_its_header(tmp_path):
     assert "old table" not in text and "| 55 | 1.02 | 0.980 | 12.0 | 1.000 | +0.020 [+0.010, +0.030] |" in text
     assert "0.950 (edge) | -0.004 [-0.010, +0.002]" in text and "| 40% |" in text
     assert "at 1 of 2 points" in text and "**meets** the bar" in text
+    card.write_text(text + "\n## Robustness (old)\n\nold plants\n")      # kept when no new robustness JSON
+    refresh_card(card, tmp_path / "front.json")
+    again = card.read_text()
+    assert again.count("## Evaluation") == 1 and again.count("## Robustness (old)\n\nold plants") == 1

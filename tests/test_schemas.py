@@ -284,7 +284,7 @@ def test_benchmark_paper_json_follows_the_schema(tmp_path):
 def test_benchmark_controllers_and_robustness_json_follow_the_schemas():
     from seat_env.benchmark.controllers import run_controller_benchmark
     from seat_env.benchmark.robustness import plants_from, run_robustness
-    from seat_env.params import load_params
+    from seat_env.presets import load_params
 
     quick = dict(seeds=[31001], duration_s=4.0, loads=(55.0,), rms_values=(1.36,), progress=False)
     front = as_json(run_controller_benchmark(**quick))
@@ -376,9 +376,15 @@ def _tune_metrics(worst: float) -> dict:
     from seat_env.benchmark.controllers import FRONT_LOADS, FRONT_RMS
     from seat_env.sweep.validation import tune_metrics
 
-    points = [{"load_kg": m, "rms_ms2": r, "policy": {"tfe": 1.0, "s_tx_mm": 20.0, "margin": worst + 0.01 * k}}
+    def est(v):
+        return {"value": v, "ci": [v - 0.01, v + 0.01]}
+
+    points = [{"load_kg": m, "rms_ms2": r, "policy": {"tfe": 1.0, "s_tx_mm": 20.0,
+                                                      "margins": {"envelope": est(worst + 0.01 * k),
+                                                                  "guard": est(worst + 0.01 * k - 0.02)}}}
               for k, (m, r) in enumerate((m, r) for m in FRONT_LOADS for r in FRONT_RMS)]
-    summary = {"worst_margin": worst, "worst_margin_vs_guard": worst - 0.02, "points_below_front": 4}
+    summary = {"envelope": {"worst_margin": worst, "worst_lower_bound": worst - 0.01, "points_below": 4,
+                            "points_above": 0}, "guard": {"worst_margin": worst - 0.02}, "meets_bar": False}
     return {**tune_metrics({"summary": summary, "points": points}), "timesteps": 4096, "wall_s": 12.5,
             "attempts": 1, "restored_from": 0}
 

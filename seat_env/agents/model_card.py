@@ -116,15 +116,19 @@ def write_card(train_json: str | Path, front_json: str | Path, policy_zip: str |
 def refresh_card(card: str | Path, front_json: str | Path, robustness_json: str | Path | None = None,
                  name: str | None = None) -> None:
     """Re-score an existing card: keep its header (everything above ``## Evaluation``:
-    how the policy was trained and chosen) and write the evaluation and robustness
-    sections anew from a ``benchmark controllers`` and a ``benchmark robustness`` JSON."""
+    how the policy was trained and chosen) and write the evaluation section anew from a
+    ``benchmark controllers`` JSON, and the robustness section from a ``benchmark
+    robustness`` JSON when one is given (otherwise the card's own is kept as it was)."""
     from seat_env.atomic import write_text
 
     text = Path(card).read_text()
-    head = text.split("\n## Evaluation", 1)[0].rstrip("\n")
+    head, _, rest = text.partition("\n## Evaluation")
+    old_robustness = rest.partition("\n## Robustness")[2]
     front = json.loads(Path(front_json).read_text())
     name = name or front.get("policy") or str(card)
-    lines = [head, ""] + evaluation_section(front, name)
+    lines = [head.rstrip("\n"), ""] + evaluation_section(front, name)
     if robustness_json:
         lines += robustness_section(json.loads(Path(robustness_json).read_text()), name)
+    elif old_robustness:
+        lines += ["## Robustness" + old_robustness.rstrip("\n"), ""]
     write_text(card, "\n".join(lines))

@@ -101,7 +101,8 @@ def family_stats(point: dict[str, Any]) -> dict[str, Any]:
 def policy_stats(point: dict[str, Any], tfe_seeds: Sequence[float], s_tx_seeds: Sequence[float],
                  fronts: Sequence[str] = tuple(FRONTS)) -> dict[str, Any]:
     """The policy's point and its margin over each of ``fronts`` (default: every front of
-    :data:`FRONTS`; and its share of the classical-to-limit gap), each with an interval."""
+    :data:`FRONTS`), its share of the classical-to-limit gap (``gap_share``) and of the
+    envelope-to-limit gap (``gap_share_envelope``), each with an interval."""
     data = seed_data(point, (tfe_seeds, s_tx_seeds))
     s = np.mean(s_tx_seeds)
     margins = {}
@@ -117,6 +118,8 @@ def policy_stats(point: dict[str, Any], tfe_seeds: Sequence[float], s_tx_seeds: 
            "s_tx_mm_seeds": list(map(float, s_tx_seeds)), "margins": margins}
     if LIMIT_GROUP in data.groups:
         out["gap_share"] = estimate(gap_share_stat(data, "policy", _present(data, CLASSICAL), LIMIT_GROUP), data.n)
+        out["gap_share_envelope"] = estimate(gap_share_stat(data, "policy", _present(data, FAMILIES), LIMIT_GROUP),
+                                             data.n)
     return out
 
 

@@ -22,9 +22,9 @@ def _step(ax, T, S, xs, **kw):
 
 def plot_front(result: dict, path: str) -> None:
     from ..atomic import atomic_write
-    from ..plotting import _pyplot
+    from ..plotting import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     pts = result["points"]
     loads = sorted({p["load_kg"] for p in pts})
     rmss = sorted({p["rms_ms2"] for p in pts})

@@ -60,8 +60,8 @@ def policy_table(result: dict) -> list[str]:
         return []
     out = ["", f"**policy** `{result['policy']}`: margin over each front at its own stroke (95 % CI; positive = "
            "below the front; * = less stroke than any controller of that front, compared with its least-stroke one)",
-           "", "| load kg | RMS m/s² | TFE | s_tx mm | vs envelope | vs classical | vs guards | vs MPC | share of gap |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "", "| load kg | RMS m/s² | TFE | s_tx mm | vs envelope | vs classical | vs guards | vs MPC | share of gap | "
+           "share of envelope gap |", "|---|---|---|---|---|---|---|---|---|---|"]
     for p in pts:
         q = p["policy"]
         m = q["margins"]
@@ -70,13 +70,16 @@ def policy_table(result: dict) -> list[str]:
             return ci_text(m.get(name)) + ("*" if m.get(name, {}).get("extrapolated") else "")
 
         out.append(f"| {p['load_kg']:g} | {p['rms_ms2']:.2f} | {q['tfe']:.3f} | {q['s_tx_mm']:.1f} | {cell('envelope')} | "
-                   f"{cell('classical')} | {cell('guard')} | {cell('mpc')} | {share_text(q.get('gap_share'))} |")
+                   f"{cell('classical')} | {cell('guard')} | {cell('mpc')} | {share_text(q.get('gap_share'))} | "
+                   f"{share_text(q.get('gap_share_envelope'))} |")
     s = result["summary"]
     e = s["envelope"]
     out += ["", f"below the envelope with 95 % confidence at {e['points_below']}/{s['points']} points, above it at "
             f"{e['points_above']}; worst margin {e['worst_margin']:+.3f} (worst lower bound "
             f"{'—' if e['worst_lower_bound'] is None else format(e['worst_lower_bound'], '+.3f')}); "
             f"bar (below at >= {s['points'] - 1}, above at none): {'meets' if s['meets_bar'] else 'FAILS'}"]
+    out.append("  share of gap: of the classical front -> clairvoyant limit distance at the policy's stroke; "
+               "share of envelope gap: of the envelope -> limit distance (negative: above the envelope)")
     for name in ("classical", "guard", "mpc"):
         if name in s:
             out.append(f"  against the {name} front: below at {s[name]['points_below']}/{s['points']}, above at "
