@@ -41,7 +41,7 @@ def _draw(rng, n, delta, common_sd=0.02, noise_sd=0.005):
 def test_the_intervals_cover_a_known_margin():
     """Coverage of the nominal 95 % interval over 300 draws of 8 seeds (the default): the
     known margin 0.01 lies inside it in 88 % of them -- the bootstrap's small-sample
-    narrowness (docs/baselines.md: 89 % over 600 draws at 8 seeds, 93.5 % at 16) -- and
+    narrowness (docs/results/front.md: 89 % over 600 draws at 8 seeds, 93.5 % at 16) -- and
     pairing cancels the seed effect (mean width 0.009 while the seed effect alone has
     sd 0.02)."""
     rng = np.random.default_rng(12345)

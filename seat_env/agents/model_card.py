@@ -49,7 +49,7 @@ def evaluation_section(front: dict, name: str) -> list[str]:
              f"Excitation seeds {front['seeds'][0]}-{front['seeds'][-1]} ({len(front['seeds'])}, never used in "
              f"training), {front['duration_s']:g} s per evaluation, control at {front['control_hz']:g} Hz. A front is the "
              "lowest mean TFE of a family's settings using no more mean stroke; the envelope is that of every causal "
-             "family (docs/baselines.md). Margins: front TFE at the policy's stroke minus its TFE (positive = below "
+             "family (docs/results/front.md). Margins: front TFE at the policy's stroke minus its TFE (positive = below "
              "the front), with 95 % bootstrap intervals over the seeds (paired).", "",
              "| load kg | rms m/s² | policy TFE | policy s_tx mm | envelope at that stroke | margin vs envelope | "
              "vs classical | vs guards | share of gap |",

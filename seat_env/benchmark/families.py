@@ -18,7 +18,7 @@ mpc            causal sampled MPC on the nominal model         8 stroke bounds, 
 
 The **classical front** is constant + sky-hook (the paper's controllers), the
 **guard front** the two guards, and the **envelope** -- the strongest causal front --
-every family together. Equations and sources: ``docs/baselines.md``.
+every family together. Equations and sources: ``docs/results/front.md``.
 """
 
 from __future__ import annotations

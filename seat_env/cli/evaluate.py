@@ -16,7 +16,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                               description="Evaluate an agent on SeatSuspension-v0 at one load and several "
                                           "intensities.")
     p.add_argument("--agent", required=True, help="constant | skyhook | guard | add | sh-add | groundhook | hybrid | "
-                                                  "lqg | mpc (settings: NAME:key=value,..., docs/baselines.md) | "
+                                                  "lqg | mpc (settings: NAME:key=value,..., docs/results/front.md) | "
                                                   "PATH.zip (SB3 policy) | DIR (seat-env export-policy)")
     p.add_argument("--u", type=o.finite, help="voltage of --agent constant, V")
     p.add_argument("--g-sky", type=o.non_negative, help="sky-hook gain, V s/m (default: the preset's)")

@@ -11,5 +11,5 @@ behind the closed loop's one law dispatch, :func:`seat_env.control.law_u` (and
 :func:`~seat_env.control.law_start`), so every rollout of :mod:`seat_env.simulate`
 runs them. Settings come from the *model* preset; :mod:`seat_env.laws.spec` packs
 them (:func:`~seat_env.laws.spec.make_law`).
-The equations, settings and their sources are in ``docs/baselines.md``.
+The equations, settings and their sources are in ``docs/results/front.md``.
 """

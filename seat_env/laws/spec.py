@@ -25,7 +25,7 @@ from .layout import LAW, LAW_ADD, LAW_HYBRID, LAW_LQG, LAW_MPC, LAW_SH_ADD, LP_B
 #: the env's load range (the controllers are not told the load).
 DESIGN_LOAD_KG = 72.5
 
-#: Defaults of the model-predictive controller (docs/baselines.md).
+#: Defaults of the model-predictive controller (docs/results/front.md).
 MPC_DEFAULTS = {"horizon_s": 0.2, "n_sub": 2, "first_s": 0.01, "levels": (0.0, 2.5, 10.0), "ar_order": 32,
                 "w_x": 1e9}
 
@@ -59,7 +59,7 @@ def _head(code: int, params, n: int) -> np.ndarray:
 
 
 def make_law(kind: str, params, control_hz: float = 100.0, band_hz=PAPER_BAND_HZ, **s) -> LawSpec:
-    """A law of ``kind`` with settings ``s`` (see each law's module and docs/baselines.md):
+    """A law of ``kind`` with settings ``s`` (see each law's module and docs/results/front.md):
 
     - ``add``: ``u_on`` (V) or ``gain`` (V s^2/m, the proportional form);
     - ``sh-add``: ``u_on`` (V), ``f_cross`` (Hz);
