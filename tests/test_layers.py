@@ -22,4 +22,4 @@ def test_the_graph_sees_imports_inside_functions():
     graph = grimp.build_graph("seat_env", cache_dir=None)
     # both are imported only inside a function
     assert graph.direct_import_exists(importer="seat_env.cli.simulate", imported="seat_env.simulate")
-    assert graph.direct_import_exists(importer="seat_env.benchmark.controllers", imported="seat_env.agents.registry")
+    assert graph.direct_import_exists(importer="seat_env.benchmark.front", imported="seat_env.agents.registry")

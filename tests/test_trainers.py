@@ -58,15 +58,14 @@ def test_batched_ppo_trains_the_same_policy_as_sb3_bit_for_bit():
 def _constant_line_margin(agent, duration_s=20.0, seed=32001):
     """The agent's TFE and stroke at 55 kg, 1.36 m/s^2 and its margin below the
     constant-voltage line (0..10 V) at its own stroke, on one excitation."""
-    from seat_env.benchmark.controllers import front_or_edge, run_controller_benchmark
+    from seat_env.benchmark.controllers import run_controller_benchmark
     from seat_env.benchmark.policy_score import score
 
     front = run_controller_benchmark(policy=None, seeds=[seed], duration_s=duration_s, loads=[55.0],
-                                     rms_values=[1.36], progress=False)
-    point = score(agent, front)["points"][0]
-    p = point["policy"]
-    zero = next(c for c in front["points"][0]["classical"] if c["kind"] == "constant" and c["setting"] == 0.0)
-    line, _ = front_or_edge(front["points"][0]["classical"], p["s_tx_mm"], ("constant",))
+                                     rms_values=[1.36], progress=False, limit="off", families=("constant",))
+    p = score(agent, front, fronts=("classical",))["points"][0]["policy"]
+    zero = next(c for c in front["points"][0]["controllers"] if c["family"] == "constant" and c["setting"]["u"] == 0.0)
+    line = p["margins"]["classical"]["front_tfe"]   # the constant-voltage line: the only family in the front
     return p["tfe"], p["s_tx_mm"], line - p["tfe"], zero
 
 
@@ -119,11 +118,12 @@ def test_trainer_key_is_checked_before_anything_is_made(tmp_path):
 def test_benchmark_training_reports_the_trainers_side_by_side(tmp_path):
     """Both rows, from fresh starts, scored against one front (here a short one: the
     command's own is 120 s at the six points on seeds 32001-32002)."""
+    from seat_env.benchmark.controllers import run_controller_benchmark
+    from seat_env.benchmark.families import CLASSICAL
     from seat_env.benchmark.training import format_training, run_training_benchmark
-    from seat_env.sweep.validation import validation_front
 
-    front = validation_front({"plant": "paper", "seeds": [32001], "duration_s": 6.0, "loads": [55.0, 90.0],
-                              "rms": [1.02, 1.36, 1.91]})
+    front = run_controller_benchmark(policy=None, seeds=[32001], duration_s=6.0, loads=[55.0, 90.0],
+                                     rms_values=[1.02, 1.36, 1.91], progress=False, limit="off", families=CLASSICAL)
     rec = run_training_benchmark(("sb3", "batched"), max_steps=2048, eval_every=1024, seed=1, front=front,
                                  stop_at_front=False,
                                  progress=False, extra=["n_envs=8", "hyper.n_steps=128", "hyper.batch_size=256",

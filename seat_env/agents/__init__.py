@@ -10,6 +10,8 @@ module                      what it holds
 ``base``                    the :class:`Agent` interface
 ``constant``, ``skyhook``,  the classical agents (constant voltage, the paper's
 ``guard``                   sky-hook, the stroke guard)
+``laws``                    the stateful laws of :mod:`seat_env.laws` (ADD,
+                            SH-ADD, groundhook, hybrid, clipped-optimal LQG, MPC)
 ``policy``                  a trained SB3 policy (read as tensors only) and an
                             exported ONNX policy as agents
 ``registry``                :func:`load_agent`: an agent by name or file
@@ -30,7 +32,9 @@ from pathlib import Path
 PRETRAINED = Path(__file__).resolve().parent / "pretrained"
 
 _LAZY = {"Agent": "base", "ConstantVoltageAgent": "constant", "SkyHookAgent": "skyhook",
-         "StrokeGuardAgent": "guard", "load_agent": "registry"}
+         "StrokeGuardAgent": "guard", "load_agent": "registry", "LawAgent": "laws", "ADDAgent": "laws",
+         "SHADDAgent": "laws", "GroundhookAgent": "laws", "HybridAgent": "laws", "ClippedOptimalAgent": "laws",
+         "MPCAgent": "laws"}
 
 __all__ = ["PRETRAINED", *_LAZY]
 

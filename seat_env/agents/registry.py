@@ -13,6 +13,7 @@ from seat_env.presets import load_params
 from .base import Agent
 from .constant import ConstantVoltageAgent
 from .guard import StrokeGuardAgent
+from .laws import AGENTS, law_agent
 from .policy import OnnxAgent, PolicyAgent
 from .skyhook import SkyHookAgent
 
@@ -22,8 +23,10 @@ CLASSICAL = ("constant", "skyhook", "guard")
 
 def load_agent(spec: str, params=None, **settings) -> Agent:
     """``constant``, ``skyhook``, ``guard`` (settings as keyword arguments, defaults
-    from the model preset ``params``), the path of an SB3 policy ``.zip`` or of a
-    folder written by ``seat-env export-policy``."""
+    from the model preset ``params``), a law of :mod:`seat_env.agents.laws` (``add``,
+    ``sh-add``, ``groundhook``, ``hybrid``, ``lqg``, ``mpc``, settings as
+    ``NAME:key=value,...``), the path of an SB3 policy ``.zip`` or of a folder written
+    by ``seat-env export-policy``."""
     params = params or load_params("paper")
     settings = {k: v for k, v in settings.items() if v is not None}
     if spec == "constant":
@@ -34,6 +37,8 @@ def load_agent(spec: str, params=None, **settings) -> Agent:
         return StrokeGuardAgent.from_params(params, x_guard=settings.get("x_guard", 0.01),
                                             on_skyhook=settings.get("on_skyhook", False),
                                             g_sky=settings.get("g_sky"))
+    if spec.partition(":")[0] in AGENTS:
+        return law_agent(spec, params)
     path = Path(spec)
     if path.is_dir():
         return OnnxAgent(path)
@@ -41,5 +46,5 @@ def load_agent(spec: str, params=None, **settings) -> Agent:
         if not path.is_file():
             raise InputError(f"{spec}: no such policy file")
         return PolicyAgent.load(path)
-    raise InputError(f"unknown agent {spec!r} (use constant, skyhook, guard, a policy .zip or an exported "
-                     "policy folder)")
+    raise InputError(f"unknown agent {spec!r} (use constant, skyhook, guard, {', '.join(AGENTS)}, a policy .zip "
+                     "or an exported policy folder)")

@@ -1,6 +1,7 @@
-"""A policy's TFE and stroke at every point of a precomputed front, and its
-margins there (the criteria of ``seat-env benchmark controllers``): what the
-sweeps and ``benchmark training`` score a policy by on the validation seeds.
+"""A policy's TFE and stroke at every point of a precomputed front and its margins
+there, with 95 % intervals over the seeds (the statistics of ``seat-env benchmark
+controllers``, :func:`seat_env.benchmark.front.policy_stats`): what the sweeps and
+``benchmark training`` score a policy by on the validation seeds.
 
 The policy runs every load x intensity x seed in one native vector env. TFE
 comes from the kernel's Wd statistics after the 2 s skip and s_tx from the
@@ -10,19 +11,24 @@ within a sample of the skip boundary (tested).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
-from .controllers import front_or_edge, summarise
+from .front import policy_stats, summarise
 
-CLASSICAL = ("constant", "skyhook")
-GUARDS = ("guard", "guard+skyhook")
+#: The fronts a policy is scored against by default (the others cost time a sweep
+#: spends training; ``benchmark controllers`` reports them all).
+SCORED_FRONTS = ("envelope", "classical", "guard", "mpc")
+#: The training bar on the classical front (issue 3's): more than WIN_MARGIN below it at
+#: all but one point and nowhere more than WORST_MARGIN above it.
+WIN_MARGIN = 0.005
+WORST_MARGIN = -0.01
 
 
-def policy_criteria(agent, front: dict[str, Any]) -> list[dict[str, float]]:
-    """TFE and s_tx of ``agent`` (a :class:`agents.policy.PolicyAgent`) at each
-    front point, mean over the front's seeds, deterministic actions
+def policy_criteria(agent, front: dict[str, Any]) -> list[dict[str, Any]]:
+    """TFE and s_tx of ``agent`` (a :class:`seat_env.agents.policy.PolicyAgent`) at each
+    front point, per seed and their means, deterministic actions
     (:func:`seat_env.evaluation.evaluate_batch`)."""
     from ..env_settings import EnvSettings
     from ..evaluation import EvalEpisode, evaluate_batch
@@ -45,19 +51,27 @@ def policy_criteria(agent, front: dict[str, Any]) -> list[dict[str, float]]:
     for m, r in points:
         rows = [i for i, c in enumerate(conds) if c[:2] == (m, r)]
         out.append({"load_kg": m, "rms_ms2": r, "tfe": float(st.tfe[rows].mean()),
-                    "s_tx_mm": float(st.s_tx_mm[rows].mean())})
+                    "s_tx_mm": float(st.s_tx_mm[rows].mean()), "tfe_seeds": st.tfe[rows].tolist(),
+                    "s_tx_mm_seeds": np.asarray(st.s_tx_mm)[rows].tolist()})
     return out
 
 
-def score(agent, front: dict[str, Any]) -> dict[str, Any]:
-    """Per-point rows (TFE, s_tx, front TFE, margin, guard margin) and the summary
-    of ``seat-env benchmark controllers`` for ``agent`` on ``front``."""
+def score(agent, front: dict[str, Any], fronts: Sequence[str] = SCORED_FRONTS) -> dict[str, Any]:
+    """Per-point rows (the policy's point and its margins with intervals over each of
+    ``fronts`` the front's families make) and the summary of ``seat-env benchmark
+    controllers`` for ``agent`` on ``front``."""
     points = []
     for crit, p in zip(policy_criteria(agent, front), front["points"]):
-        f, f_edge = front_or_edge(p["classical"], crit["s_tx_mm"], CLASSICAL)
-        g, g_edge = front_or_edge(p["classical"], crit["s_tx_mm"], GUARDS)
         points.append({"load_kg": p["load_kg"], "rms_ms2": p["rms_ms2"],
-                       "policy": {**crit, "front_tfe": f, "margin": f - crit["tfe"], "front_extrapolated": f_edge,
-                                  "guard_front_tfe": g, "margin_vs_guard": g - crit["tfe"],
-                                  "guard_front_extrapolated": g_edge}})
+                       "policy": policy_stats(p, crit["tfe_seeds"], crit["s_tx_mm_seeds"], fronts)})
     return {"points": points, "summary": summarise(points)}
+
+
+def classical_bar(scored: dict[str, Any]) -> dict[str, Any]:
+    """The training bar on the classical front of a :func:`score` result: the margins,
+    the worst one, the points more than :data:`WIN_MARGIN` below the front, and whether
+    the bar is met (all but one point, none worse than :data:`WORST_MARGIN`)."""
+    margins = [float(p["policy"]["margins"]["classical"]["value"]) for p in scored["points"]]
+    below = sum(m > WIN_MARGIN for m in margins)
+    return {"margins": margins, "worst_margin": min(margins), "points_below_front": below,
+            "beats_front": below >= len(margins) - 1 and min(margins) >= WORST_MARGIN}

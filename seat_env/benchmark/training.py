@@ -16,7 +16,7 @@ env, reward and seed, and:
 - **time-to-front**: every ``eval_every`` steps the clock stops, the policy is
   saved and scored on the validation seeds (32001-32002, never the benchmark's
   31001-31002) against the classical front with the criteria of ``seat-env
-  benchmark controllers`` (``summary["beats_front"]``: more than 0.005 below the
+  benchmark controllers`` (:func:`seat_env.benchmark.policy_score.classical_bar`: more than 0.005 below the
   front at all but one of the 6 points and nowhere worse than -0.01); the
   time-to-front is the training wall time up to the first policy that does.
 
@@ -37,6 +37,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from ..errors import InputError
 from .controllers import FRONT_DURATION_S, FRONT_LOADS, FRONT_RMS, run_controller_benchmark
+from .families import CLASSICAL
 
 #: Validation excitation seeds (those of the sweeps; the benchmark seeds 31001-31002 stay unseen).
 VALIDATION_SEEDS = (32001, 32002)
@@ -132,19 +133,19 @@ class FrontClock(BaseCallback):
 
         from ..agents.policy import PolicyAgent
         from ..agents.training.saving import save_policy
-        from .policy_score import score
+        from .policy_score import classical_bar, score
 
         rng = torch.get_rng_state(), np.random.get_state()
         with tempfile.TemporaryDirectory(prefix="seat-env-bench-") as d:
             path = Path(d) / "policy.zip"
             save_policy(self.model, path, self.cfg, self.training_env, self.num_timesteps, self.seed)
-            scored = score(PolicyAgent.load(path), self.front)
+            scored = score(PolicyAgent.load(path), self.front, fronts=("classical",))
         torch.set_rng_state(rng[0])
         np.random.set_state(rng[1])
-        s = scored["summary"]
+        s = classical_bar(scored)
         row = {"timesteps": int(self.num_timesteps), "wall_s": wall, "beats_front": bool(s["beats_front"]),
                "worst_margin": s["worst_margin"], "points_below_front": s["points_below_front"],
-               "margins": [p["policy"]["margin"] for p in scored["points"]]}
+               "margins": s["margins"]}
         self.scores.append(row)
         return row
 
@@ -215,7 +216,7 @@ def validation_front(progress: bool = True) -> dict[str, Any]:
               flush=True)
     return run_controller_benchmark(policy=None, plant="paper", seeds=list(VALIDATION_SEEDS),
                                     duration_s=FRONT_DURATION_S, loads=FRONT_LOADS, rms_values=FRONT_RMS,
-                                    progress=False)
+                                    progress=False, limit="off", families=CLASSICAL)
 
 
 def run_training_benchmark(trainers: Sequence[str] = DEFAULT_TRAINERS, max_steps: int = 3_000_000,

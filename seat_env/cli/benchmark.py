@@ -19,9 +19,10 @@ ACCURACY_DURATION_S = 30.0
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "benchmark", help="paper tables, the controller front, robustness, speed, accuracy, training and diagnosis",
-        description="paper: the model against Tables 2 and 3. controllers: the TFE-stroke front of constant "
-                    "voltages, sky-hook gains, stroke guards and a policy. robustness: a policy's margin over that "
-                    "front recomputed on other plants. speed: figures measured in this process against references "
+        description="paper: the model against Tables 2 and 3. controllers: the TFE-stroke fronts of every "
+                    "causal controller family, their envelope, the clairvoyant limit and a policy's margins with "
+                    "95 % intervals. robustness: a policy's margin over the envelope recomputed on other plants. "
+                    "speed: figures measured in this process against references "
                     "measured in the same run. accuracy: the internal step's TFE and s_tx errors over the "
                     "operating envelope against a 20 kHz reference. training: the PPO trainers side by side "
                     "(env-steps/s, collect/update split, time to a policy that beats the front on the "
@@ -31,7 +32,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     o.add_json(p)
     o.add_plant(p, help=None, effects=False)
     p.add_argument("--passive", default="passive", help="passive preset for table3-passive")
-    o.add_seeds(p)
+    o.add_seeds(p, "excitation seeds, e.g. 101-105 (default: paper 101-105; controllers and robustness "
+                   "31001-31008)")
     o.add_duration(p, "seconds per run (default 120; accuracy: 30; diagnosis: 30)")
     p.add_argument("--policy", help="(controllers, robustness) an SB3 policy .zip or an exported policy DIR; "
                    "(robustness) several, comma-separated, share the fronts")
@@ -39,6 +41,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--plants", metavar="A.yaml,B.yaml", help="(robustness) plant files to test on, beside the nominal")
     p.add_argument("--effects", metavar="SPEC;SPEC", help="(robustness) one plant per effect spec "
                    "NAME:key=value,... (as simulate --effect); default: each catalogue effect at its typical value")
+    p.add_argument("--limit", choices=("cached", "compute", "off"), default="cached",
+                   help="(controllers) the clairvoyant limit: from the cache (the nominal plant's ships), computed "
+                        "and cached where missing (hours of CPU), or off")
     p.add_argument("--quick", action="store_true", help="(speed) shorter timing windows")
     p.add_argument("--trainers", metavar="A,B", help="(training) rows to run: sb3, sb3-1t, batched, sb3-fast, fast, wide "
                                                      "(default sb3,batched,fast)")
@@ -94,7 +99,7 @@ def controllers(a: argparse.Namespace) -> dict:
     if a.plot:
         check_target(a.plot, "--plot")
     result = run_controller_benchmark(policy=a.policy, plant=a.plant, seeds=a.seeds, duration_s=a.duration,
-                                      plot=a.plot, progress=not a.quiet)
+                                      plot=a.plot, progress=not a.quiet, limit=a.limit)
     print(format_front(result))
     return result
 

@@ -147,16 +147,29 @@ def simulate(params: PlantParams, load_kg: float, excitation: Excitation, contro
     return run_from_record(name, excitation.a_base, rec, rec[:, RECORD.u], setup.fs, meta)
 
 
+def law_rows(laws: Sequence, plants: Sequence[PlantParams]) -> tuple[np.ndarray, int]:
+    """The laws' parameter vectors stacked (rows padded with zeros to the longest)
+    and the most state slots any of them carries. A law is anything with
+    ``law(params)`` and ``law_state_size()`` (:class:`~seat_env.simulate.Controller`,
+    :class:`seat_env.laws.spec.LawSpec`)."""
+    rows = [np.asarray(c.law(p), dtype=float) for c, p in zip(laws, plants)]
+    L = np.zeros((len(rows), max(r.size for r in rows)))
+    for b, r in enumerate(rows):
+        L[b, :r.size] = r
+    return L, max(c.law_state_size() for c in laws)
+
+
 def rollout_many(params: PlantParams | Sequence[PlantParams], loads: Sequence[float],
-                 a_bases: Sequence[np.ndarray], controllers: Sequence[Controller], setup: Setup) -> np.ndarray:
-    """Batch of closed-loop rollouts (equal lengths); returns (B, N, RECORD.size)."""
+                 a_bases: Sequence[np.ndarray], controllers: Sequence, setup: Setup) -> np.ndarray:
+    """Batch of closed-loop rollouts (equal lengths); returns (B, N, RECORD.size).
+    ``controllers``: any laws of :func:`law_rows`."""
     B = len(loads)
     plist = list(params) if isinstance(params, (list, tuple)) else [params] * B
     P = np.stack([pack_plant(p, m) for p, m in zip(plist, loads)])
-    L = np.stack([c.law(p) for c, p in zip(controllers, plist)])
+    L, n_state = law_rows(controllers, plist)
     A = np.ascontiguousarray(np.stack(a_bases), dtype=float)
     S = K.new_state(P, setup.Ts)
-    E = np.zeros((B, LOOP_STATE.size + max((c.law_state_size() for c in controllers), default=0)))
+    E = np.zeros((B, LOOP_STATE.size + n_state))
     rec = np.zeros((B, A.shape[1], RECORD.size))
     sos = padded_wd_sos(setup.fs)
     rollout_batch(S, E, P, A, setup.Ts, substeps(setup.fs, setup.internal_hz), setup.samples_per_control,

@@ -1,9 +1,9 @@
-"""A policy's margins against the classical front on the validation seeds.
+"""A policy's margins against the fronts on the validation seeds, with 95 % intervals.
 
-The front is that of ``seat-env benchmark controllers`` (the same controllers,
-criteria and excitations), computed once per sweep on the validation seeds; a
-policy is scored on it by :mod:`seat_env.benchmark.policy_score` (re-exported
-here).
+The fronts are those of ``seat-env benchmark controllers`` (the same families,
+criteria, excitations and statistics: :func:`seat_env.benchmark.front.policy_stats`),
+computed once per sweep on the validation seeds; a policy is scored on them by
+:mod:`seat_env.benchmark.policy_score` (re-exported here).
 """
 
 from __future__ import annotations
@@ -12,15 +12,15 @@ from typing import Any
 
 import numpy as np
 
-from ..benchmark.controllers import WIN_MARGIN, run_controller_benchmark
-from ..benchmark.policy_score import CLASSICAL, GUARDS, policy_criteria, score
+from ..benchmark.front import run_front_benchmark
+from ..benchmark.policy_score import SCORED_FRONTS, policy_criteria, score
 
 
 def validation_front(validation: dict[str, Any]) -> dict[str, Any]:
-    """The classical and guard controllers at every validation point (no policy)."""
-    return run_controller_benchmark(policy=None, plant=validation["plant"], seeds=list(validation["seeds"]),
-                                    duration_s=float(validation["duration_s"]), loads=validation["loads"],
-                                    rms_values=validation["rms"], progress=False)
+    """Every causal family at every validation point (no policy, no limit)."""
+    return run_front_benchmark(policy=None, plant=validation["plant"], seeds=list(validation["seeds"]),
+                               duration_s=float(validation["duration_s"]), loads=validation["loads"],
+                               rms_values=validation["rms"], progress=False, limit="off")
 
 
 def tag(load_kg: float, rms_ms2: float) -> str:
@@ -28,18 +28,27 @@ def tag(load_kg: float, rms_ms2: float) -> str:
 
 
 def tune_metrics(scored: dict[str, Any]) -> dict[str, float]:
-    """The flat metrics a trial reports to Tune at each evaluation."""
+    """The flat metrics a trial reports to Tune at each evaluation: margins over the
+    envelope (value and 95 % interval) and over the guard front."""
     s = scored["summary"]
-    out: dict[str, float] = {"worst_margin": float(s["worst_margin"]),
-                             "mean_margin": float(np.mean([p["policy"]["margin"] for p in scored["points"]])),
-                             "worst_margin_vs_guard": float(s["worst_margin_vs_guard"]),
-                             "points_below_front": int(s["points_below_front"])}
+    env = [p["policy"]["margins"]["envelope"] for p in scored["points"]]
+    low = s["envelope"]["worst_lower_bound"]
+    out: dict[str, float] = {"worst_margin": float(s["envelope"]["worst_margin"]),
+                             "worst_lower_bound": float("nan") if low is None else float(low),
+                             "mean_margin": float(np.mean([e["value"] for e in env])),
+                             "worst_margin_vs_guard": float(s["guard"]["worst_margin"]),
+                             "points_below_front": int(s["envelope"]["points_below"]),
+                             "points_above_front": int(s["envelope"]["points_above"]),
+                             "meets_bar": bool(s["meets_bar"])}
     for p in scored["points"]:
         t, q = tag(p["load_kg"], p["rms_ms2"]), p["policy"]
+        e = q["margins"]["envelope"]
         out[f"tfe_{t}"] = q["tfe"]
         out[f"s_tx_mm_{t}"] = q["s_tx_mm"]
-        out[f"margin_{t}"] = q["margin"]
+        out[f"margin_{t}"] = e["value"]
+        out[f"margin_lo_{t}"] = float("nan") if e["ci"][0] is None else e["ci"][0]
+        out[f"margin_hi_{t}"] = float("nan") if e["ci"][1] is None else e["ci"][1]
     return out
 
 
-__all__ = ["WIN_MARGIN", "validation_front", "policy_criteria", "score", "tune_metrics", "tag"]
+__all__ = ["SCORED_FRONTS", "validation_front", "policy_criteria", "score", "tune_metrics", "tag"]
