@@ -147,7 +147,10 @@ def test_a_command_with_a_bar_on_a_terminal_in_a_file_and_quiet(tmp_path):
     assert_plain_progress(log.read_text().splitlines(), "benchmark controllers")
     quiet = subprocess.run(seat_env(*BENCH, "--quiet"), capture_output=True, timeout=600)
     assert quiet.returncode == 0 and quiet.stderr == b""
-    assert quiet.stdout == lines.stdout == res.stdout
+    def table(out: bytes) -> bytes:     # the output without its run-time line
+        return b"\n".join(ln for ln in out.splitlines() if not ln.startswith(b"run time: "))
+
+    assert table(quiet.stdout) == table(lines.stdout) == table(res.stdout)
 
 
 @pytest.mark.slow

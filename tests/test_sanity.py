@@ -236,11 +236,11 @@ def test_commands_estimate_their_memory_before_allocating(argv, words, tmp_path,
     """Each refuses in one line, at once (no excitation drawn, no simulation run, no
     training env built), naming the option that would help."""
     from seat_env.agents.training import sb3_trainer
-    from seat_env.benchmark import controllers
+    from seat_env.benchmark import front
     from seat_env.cli import main
 
     work = []
-    for owner, name in ((controllers, "episode_excitations"), (controllers, "rollout_criteria"),
+    for owner, name in ((front, "benchmark_excitations"), (front, "tally_criteria"),
                         (sb3_trainer, "make_vec_env")):
         monkeypatch.setattr(owner, name, lambda *a, _name=name, **k: work.append(_name))
     tracemalloc.start()

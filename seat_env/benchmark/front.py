@@ -89,6 +89,8 @@ def family_stats(point: dict[str, Any]) -> dict[str, Any]:
         row = {}
         for key, ref in (("margin_vs_classical", CLASSICAL), ("margin_vs_guard", GUARDS)):
             ref = _present(data, ref)
+            if not ref:     # a benchmark of some families only (training's classical front)
+                continue
             best, extrapolated = best_setting(data, fam, ref)
             row[key] = {**estimate(best_margin_stat(data, fam, ref), data.n),
                         "best": point["controllers"][_index(point, fam, best)]["label"], "extrapolated": extrapolated}

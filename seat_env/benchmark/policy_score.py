@@ -64,7 +64,7 @@ def score(agent, front: dict[str, Any], fronts: Sequence[str] = SCORED_FRONTS) -
     for crit, p in zip(policy_criteria(agent, front), front["points"]):
         points.append({"load_kg": p["load_kg"], "rms_ms2": p["rms_ms2"],
                        "policy": policy_stats(p, crit["tfe_seeds"], crit["s_tx_mm_seeds"], fronts)})
-    return {"points": points, "summary": summarise(points)}
+    return {"points": points, "summary": summarise(points, "envelope" if "envelope" in fronts else fronts[0])}
 
 
 def classical_bar(scored: dict[str, Any]) -> dict[str, Any]:
