@@ -250,7 +250,22 @@ def check_where(result, case, values, prof, info):
         assert lo_c >= 2.0 and hi_c >= 6.3, info
 
 
-@pytest.mark.parametrize("case", ["human_body", "control_delay", "stiction", "free_play", "mount_compliance"])
+#: Cases run by `make test-slow` only, so that the default suite keeps to its 4-minute budget on
+#: two cores: two withheld effects and one compound (``stiff_spring``) stay in the default run.
+SLOW = {"driver_lag", "body_and_delay", "body_and_wide_stops", "free_play_and_stiction",
+        "backlash_soft_contact", "stiction", "free_play", "mount_compliance"}
+
+
+def _marks(cases):
+    """``cases`` (a case name, or a tuple of arguments starting with it) with the slow ones marked."""
+    out = []
+    for c in cases:
+        args = c if isinstance(c, tuple) else (c,)
+        out.append(pytest.param(*args, marks=pytest.mark.slow) if args[0] in SLOW else pytest.param(*args))
+    return out
+
+
+@pytest.mark.parametrize("case", _marks(["human_body", "control_delay", "stiction", "free_play", "mount_compliance"]))
 def test_names_withheld_effect(case, tmp_path):
     result, prof, values, info = blind_case(case, tmp_path)
     v = result["verdict"]
@@ -285,21 +300,6 @@ def test_two_mass_body_is_named_by_one_mass_candidate(tmp_path):
 
 def _names(v) -> set:
     return {c["name"] for c in v["components"]}
-
-
-#: Cases run by `make test-slow` only, so that the default suite keeps to its 4-minute budget on
-#: two cores: one compound (``stiff_spring``) stays in the default run.
-SLOW = {"driver_lag", "body_and_delay", "body_and_wide_stops", "free_play_and_stiction",
-        "backlash_soft_contact"}
-
-
-def _marks(cases):
-    """``cases`` (a case name, or a tuple of arguments starting with it) with the slow ones marked."""
-    out = []
-    for c in cases:
-        args = c if isinstance(c, tuple) else (c,)
-        out.append(pytest.param(*args, marks=pytest.mark.slow) if args[0] in SLOW else pytest.param(*args))
-    return out
 
 
 @pytest.mark.parametrize("case", _marks(list(COMPOUND)))
