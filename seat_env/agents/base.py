@@ -26,3 +26,18 @@ class Agent:
 
     def describe(self) -> dict[str, Any]:
         return {"agent": self.name}
+
+
+class ResettingEnv:
+    """The env seen through a stateful agent (a law's state, a policy's observation
+    history): ``reset`` also resets the agent."""
+
+    def __init__(self, env, agent):
+        self._env, self._agent = env, agent
+
+    def reset(self, **kwargs):
+        self._agent.reset()
+        return self._env.reset(**kwargs)
+
+    def step(self, action):
+        return self._env.step(action)

@@ -17,7 +17,7 @@ from seat_env.control import law_start, law_u
 from seat_env.errors import InputError
 from seat_env.laws.spec import make_law
 
-from .base import Agent
+from .base import Agent, ResettingEnv
 
 
 class LawAgent(Agent):
@@ -40,7 +40,7 @@ class LawAgent(Agent):
         self._fresh = True
 
     def wrap_env(self, env):
-        return _ResetLaw(env, self)
+        return ResettingEnv(env, self)
 
     def act(self, obs):
         o = np.asarray(obs, dtype=np.float64).reshape(-1)
@@ -131,16 +131,3 @@ _SETTINGS = {"add": ("u_on", "gain"), "sh-add": ("u_on", "f_cross"), "groundhook
              "hybrid": ("gain", "alpha"), "lqg": ("q_x", "r_f", "design_load_kg"),
              "mpc": ("x_bound", "horizon_s", "n_sub", "first_s", "levels", "ar_order", "w_x", "design_load_kg")}
 
-
-class _ResetLaw:
-    """The env seen through a stateful agent: ``reset`` also resets the law's state."""
-
-    def __init__(self, env, agent):
-        self._env, self._agent = env, agent
-
-    def reset(self, **kwargs):
-        self._agent.reset()
-        return self._env.reset(**kwargs)
-
-    def step(self, action):
-        return self._env.step(action)

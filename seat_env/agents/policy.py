@@ -19,7 +19,7 @@ import numpy as np
 
 from seat_env.errors import InputError
 
-from .base import Agent
+from .base import Agent, ResettingEnv
 from seat_env.history import ObsHistory
 from seat_env.sensors import OBS
 
@@ -188,7 +188,7 @@ class PolicyAgent(Agent):
 
     def wrap_env(self, env):
         """Clears the observation history at every reset of ``env``."""
-        return _ResetHistory(env, self) if self.history.n > 1 else env
+        return ResettingEnv(env, self) if self.history.n > 1 else env
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
         a, _ = self.model.predict(self.policy_input(obs), deterministic=deterministic)
@@ -218,7 +218,7 @@ class OnnxAgent(Agent):
         self.policy.reset()
 
     def wrap_env(self, env):
-        return _ResetHistory(env, self) if self.policy.frame_stack > 1 else env
+        return ResettingEnv(env, self) if self.policy.frame_stack > 1 else env
 
     def act(self, obs):
         return self.policy.act(obs)
@@ -229,16 +229,3 @@ class OnnxAgent(Agent):
                 "seed": src.get("seed"), "frame_stack": self.policy.frame_stack,
                 "sha256": self.policy.contract.get("sha256")}
 
-
-class _ResetHistory:
-    """The env seen through a stateful agent: ``reset`` also clears its history."""
-
-    def __init__(self, env, agent):
-        self._env, self._agent = env, agent
-
-    def reset(self, **kwargs):
-        self._agent.reset()
-        return self._env.reset(**kwargs)
-
-    def step(self, action):
-        return self._env.step(action)
