@@ -15,7 +15,7 @@ env, reward and seed, and:
   shared: a figure is read as a ratio to what the env gives at that moment);
 - **time-to-front**: every ``eval_every`` steps the clock stops, the policy is
   saved and scored on the validation seeds (32001-32002, never the benchmark's
-  31001-31002) against the classical front with the criteria of ``seat-env
+  31001-31008) against the classical front with the criteria of ``seat-env
   benchmark controllers`` (:func:`seat_env.benchmark.policy_score.classical_bar`: more than 0.005 below the
   front at all but one of the 6 points and nowhere worse than -0.01); the
   time-to-front is the training wall time up to the first policy that does.
@@ -39,7 +39,7 @@ from ..errors import InputError
 from .controllers import FRONT_DURATION_S, FRONT_LOADS, FRONT_RMS, run_controller_benchmark
 from .families import CLASSICAL
 
-#: Validation excitation seeds (those of the sweeps; the benchmark seeds 31001-31002 stay unseen).
+#: Validation excitation seeds (those of the sweeps; the benchmark seeds 31001-31008 stay unseen).
 VALIDATION_SEEDS = (32001, 32002)
 #: The rows: a training config and its ``--set`` overrides. ``sb3``: SB3's own loops on
 #: ``configs/train/ppo.yaml`` with the env's kernels on numba's default threads (PPO as it

@@ -15,7 +15,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "sweep", help="seed / hyper-parameter sweeps of train on Ray Tune",
         description="Train many trials of configs/sweep/CONFIG.yaml on Ray Tune (a local Ray, or a cluster at "
-                    "--address), each scored against the classical front on the validation seeds; writes "
+                    "--address), each scored against the envelope of the causal fronts on the validation seeds; writes "
                     "DIR/results.csv, results.json, best.zip, best.md.")
     p.add_argument("config", metavar="CONFIG.yaml", help="a sweep config (path, or a name in configs/sweep)")
     p.add_argument("--trials", type=o.whole(1), help="trials (seeds) per setting, overriding the config")

@@ -151,7 +151,7 @@ def model_card(best: dict, spec: dict, front: dict, summary: list[dict], command
              f"- **Chosen by**: the highest `{spec['metric']}` ({best[spec['metric']]:+.3f}) on the validation "
              f"seeds {front['seeds']}; the benchmark seeds were not used. Its setting over "
              f"{setting['done']} seeds: worst margin {_pm(setting['worst_margin'])}.",
-             "- **Benchmark it** with `seat-env benchmark controllers --policy best.zip` (seeds 31001-31002).",
+             "- **Benchmark it** with `seat-env benchmark controllers --policy best.zip` (seeds 31001-31008).",
              "", f"## Validation ({front['duration_s']:g} s per run, plant `{front['plant']}`)", "",
              "| load kg | rms m/s² | policy TFE | policy s_tx mm | envelope TFE at that stroke | margin [95 % CI] |",
              "|---|---|---|---|---|---|"]
