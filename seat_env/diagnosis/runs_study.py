@@ -403,24 +403,16 @@ def _where(rds, nom_all, nom_recs, all_floor_bands, all_floor_runs, all_floor):
 
 def _candidates(res, study, rds, nominal) -> list[dict]:
     """Every single candidate, best held-out band gap first, with its fit on the fit runs."""
-    from .words import r, round_params, sig
+    from .words import candidate_doc, r
 
     fit_rds = [rds[i] for i in study.fit_idx]
-    cands = []
+    docs = []
     for f in sorted(res.singles, key=lambda f: (f.score.band, f.label)):
-        c = f.model[0]
-        fin = f.final
-        doc = {"effect": c.label, "kind": c.kind, "params": round_params(fin["params"]),
-               "fit_gap_db": r(float(np.mean(gap.compare(
-                   fit_rds, gap.replay_records([f.params(nominal, len(f.fits) - 1)] * len(fit_rds), fit_rds),
-                   with_criteria=False).run_gap))),
-               "holdout_gap_db": r(f.score.band), "holdout_criteria_gap_db": r(f.score.crit),
-               "params_sd": {k: sig(v) for k, v in fin["sd"].items()}, "at_bound": fin["at_bound"],
-               "evaluations": int(sum(x["n_eval"] for x in f.fits))}
-        if study.has_final:
-            doc["fold_params"] = [round_params(x["params"]) for x in f.fits[:-1]]
-        cands.append(doc)
-    return cands
+        replayed = gap.replay_records([f.params(nominal, len(f.fits) - 1)] * len(fit_rds), fit_rds)
+        fit_gap = float(np.mean(gap.compare(fit_rds, replayed, with_criteria=False).run_gap))
+        holdout = {"holdout_gap_db": r(f.score.band), "holdout_criteria_gap_db": r(f.score.crit)}
+        docs.append(candidate_doc(f, fit_gap, holdout, study.has_final))
+    return docs
 
 
 def where_words(signed: float, lo: int, hi: int, ctrl: str, worst: list, g: float, floor: float, time_s) -> str:

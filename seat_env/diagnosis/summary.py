@@ -422,20 +422,14 @@ def _where_doc(study: "TableStudy", rows: Sequence[Row], e_nom: np.ndarray, floo
 
 def _candidate_docs(study: "TableStudy", res, rows: Sequence[Row]) -> list[dict]:
     """One document per single candidate, best first."""
-    from .words import r, round_params, sig
+    from .words import candidate_doc, r
 
-    cands = []
+    docs = []
     for f in sorted(res.singles, key=lambda f: (f.score.crit, f.label)):
-        c, fin = f.model[0], f.final
         fm, _ = row_criteria(f.params(study.nominal, len(f.fits) - 1), rows)
-        doc = {"effect": c.label, "kind": c.kind, "params": round_params(fin["params"]),
-               "fit_gap_db": r(summary_gap(db_errors(fm, rows))), "holdout_gap_db": r(f.score.crit),
-               "params_sd": {k: sig(v) for k, v in fin["sd"].items()}, "at_bound": fin["at_bound"],
-               "evaluations": int(sum(x["n_eval"] for x in f.fits))}
-        if study.has_final:
-            doc["fold_params"] = [round_params(x["params"]) for x in f.fits[:-1]]
-        cands.append(doc)
-    return cands
+        docs.append(candidate_doc(f, summary_gap(db_errors(fm, rows)), {"holdout_gap_db": r(f.score.crit)},
+                                  study.has_final))
+    return docs
 
 
 def _holdout_docs(study: "TableStudy", res) -> list[dict]:

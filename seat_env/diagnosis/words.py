@@ -36,6 +36,20 @@ def round_params(p: dict) -> dict:
     return {k: sig(float(v), 5) for k, v in p.items()}
 
 
+def candidate_doc(fitted, fit_gap_db: float, holdout: dict, has_final: bool) -> dict:
+    """The document of one fitted single candidate (``fitted``, a
+    :class:`~seat_env.diagnosis.search.Fitted`), as runs and tables write it: its
+    gap on the fit data (``fit_gap_db``, dB), its held-out gaps (``holdout``, the
+    keys each input has) and, with ``has_final``, its parameters per fold."""
+    c, fin = fitted.model[0], fitted.final
+    doc = {"effect": c.label, "kind": c.kind, "params": round_params(fin["params"]), "fit_gap_db": r(fit_gap_db),
+           **holdout, "params_sd": {k: sig(v) for k, v in fin["sd"].items()}, "at_bound": fin["at_bound"],
+           "evaluations": int(sum(x["n_eval"] for x in fitted.fits))}
+    if has_final:
+        doc["fold_params"] = [round_params(x["params"]) for x in fitted.fits[:-1]]
+    return doc
+
+
 def round_tree(obj):
     if isinstance(obj, dict):
         return {k: round_tree(v) for k, v in obj.items()}

@@ -27,6 +27,20 @@ from .step import INTERNAL_HZ, LOOP_STATE, RECORD, control_step, padded_wd_sos, 
 _HOT = dict(cache=True)  # strict IEEE, as the kernel (see plant/kernel.py)
 
 
+@njit(cache=True, inline="always")
+def loop_start(S, E, P, a_base0, L):
+    """The closed loop at rest at its first sample (base acceleration ``a_base0``):
+    the sensors' observation, a scratch for the step statistics and the view of
+    ``E``'s tail that holds law ``L``'s state, started from that observation.
+    Returns ``(obs, stats, law_state)``."""
+    obs = np.empty(OBS.size)
+    stats = np.empty(STEP_STATS.size)
+    reset_observer(S, E, P, a_base0, obs)
+    law_state = E[LOOP_STATE.law_state:]
+    law_start(L, obs, law_state)
+    return obs, stats, law_state
+
+
 @njit(**_HOT)
 def rollout(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, rec):
     """Closed loop over all of ``a_base`` with the jitted law ``L`` deciding every
@@ -34,11 +48,7 @@ def rollout(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, rec):
     (:data:`~seat_env.simulate.step.LOOP_STATE`) carries the law's state in its
     tail (zeroed at the start)."""
     N = a_base.shape[0]
-    obs = np.empty(OBS.size)
-    stats = np.empty(STEP_STATS.size)
-    reset_observer(S, E, P, a_base[0], obs)
-    law_state = E[LOOP_STATE.law_state:]
-    law_start(L, obs, law_state)
+    obs, stats, law_state = loop_start(S, E, P, a_base[0], L)
     k1, a_seat, f_mr = start(S, P, a_base[0], 0.0)
     K.record_sample(S, load_y(S), a_seat, f_mr, rec, 0)
     k = 0

@@ -20,16 +20,15 @@ import numpy as np
 from numba import njit, prange
 
 from .. import metrics
-from ..control import law_start, law_u
+from ..control import law_u
 from ..errors import InputError
 from ..filters import highpass_pole
 from ..layout import Layout
 from ..params import PlantParams
 from ..plant import kernel as K
 from ..rewards import STEP_STATS
-from ..sensors import OBS
-from .rollout import Setup, law_rows, pack_plant
-from .step import LOOP_STATE, control_step, padded_wd_sos, reset_observer, substeps
+from .rollout import Setup, law_rows, loop_start, pack_plant
+from .step import LOOP_STATE, control_step, padded_wd_sos, substeps
 
 #: A run's tally.
 TALLY = Layout(
@@ -62,11 +61,7 @@ def rollout_tally(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, skip, tally):
     ``tally`` (:data:`TALLY`) gets its sums. ``E`` carries the law's state in its
     tail, as for :func:`seat_env.simulate.rollout.rollout`."""
     N = a_base.shape[0]
-    obs = np.empty(OBS.size)
-    stats = np.empty(STEP_STATS.size)
-    reset_observer(S, E, P, a_base[0], obs)
-    law_state = E[LOOP_STATE.law_state:]
-    law_start(L, obs, law_state)
+    obs, stats, law_state = loop_start(S, E, P, a_base[0], L)
     tally[:] = 0.0
     tally[TALLY.x_max] = S[K.STATE.x]
     tally[TALLY.x_min] = S[K.STATE.x]
