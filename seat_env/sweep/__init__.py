@@ -1,7 +1,8 @@
 """``seat-env sweep``: seed and hyper-parameter studies of ``seat-env train`` on Ray Tune.
 
 :mod:`.spec` reads ``configs/sweep/*.yaml``; :mod:`.validation` scores a policy
-against the classical front on the validation seeds; :mod:`.trainable` is the
+against the fronts of every causal family (their envelope is the metric) on the
+validation seeds; :mod:`.trainable` is the
 Tune trial; :mod:`.results` writes the tables, ``best.zip`` and its card;
 :mod:`.driver` starts or resumes the Tune run; :mod:`.cluster` connects to Ray
 (a local Ray of the run's own, or a cluster at an address) and says which;

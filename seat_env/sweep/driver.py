@@ -1,7 +1,7 @@
 """``seat-env sweep CONFIG.yaml``: start or resume a Ray Tune run of ``seat-env train`` trials.
 
 ``DIR`` (``--out``) holds ``sweep.json`` (the checked config), ``front.json`` (the
-classical front on the validation seeds), ``tune/`` (Tune's experiment: one
+fronts of every causal family and their envelope on the validation seeds), ``tune/`` (Tune's experiment: one
 folder per trial with TensorBoard events, its ``train-N/`` runs and checkpoints)
 and, at the end, ``results.csv``, ``results.json``, ``best.zip`` and ``best.md``.
 Tune's ``FailureConfig`` retries a trial whose worker died from its last
@@ -108,7 +108,7 @@ def _start(out: Path, spec: dict, progress: bool) -> dict:
     from .validation import validation_front
 
     if progress:
-        print(f"classical front on validation seeds {spec['validation']['seeds']} ...", file=sys.stderr, flush=True)
+        print(f"fronts of every causal family on validation seeds {spec['validation']['seeds']} ...", file=sys.stderr, flush=True)
     front = validation_front(spec["validation"])
     write_json(out / "front.json", front)
     write_json(out / "sweep.json", {"spec": spec})
