@@ -123,7 +123,9 @@ def segment_plan(n: int, fs: float, seg_s: float = SEG_S, skip_s: float = SKIP_S
     return nper, n0 + step * np.arange(k)
 
 
-def _segments(v: np.ndarray, starts: np.ndarray, nper: int, window: np.ndarray, nf: int) -> np.ndarray:
+def segment_fft(v: np.ndarray, starts: np.ndarray, nper: int, window: np.ndarray, nf: int) -> np.ndarray:
+    """The first ``nf`` bins of the FFT of each windowed segment of ``v`` (mean removed,
+    as scipy's ``detrend='constant'``), one row per segment start."""
     seg = np.asarray(v, dtype=float)[starts[:, None] + np.arange(nper)[None, :]]
     seg = seg - seg.mean(axis=1, keepdims=True)
     return np.fft.rfft(seg * window, axis=1)[:, :nf]
@@ -238,8 +240,8 @@ def spectra(a_seat: np.ndarray, a_base: np.ndarray, x_rel: np.ndarray, fs: float
     df = fs / nper
     nf = min(int(math.floor(EDGES[-1, 1] / df)) + 2, nper // 2 + 1)
     f = np.arange(nf) * df
-    B = _segments(a_base, starts, nper, window, nf)
-    T_s, T_b, T_x = (_segments(v, starts, nper, window, nf) for v in terms)
+    B = segment_fft(a_base, starts, nper, window, nf)
+    T_s, T_b, T_x = (segment_fft(v, starts, nper, window, nf) for v in terms)
     sbb = np.mean(np.abs(B) ** 2, axis=0)
     inband = (f >= BAND_HZ[0]) & (f <= BAND_HZ[1])
     ref = float(np.median(sbb[inband])) if inband.any() else float(np.max(sbb))

@@ -42,6 +42,7 @@ from . import criteria
 from ..params import PlantParams
 from ..plant import kernel as K
 from ..runs import MeasuredRun
+from ..kinematics import segment_fft, segment_plan
 from ..sensor_chain import IDEAL, SensorChain
 from ..simulate import substeps
 
@@ -114,10 +115,10 @@ class RunData:
 
     # -- spectra ------------------------------------------------------------
     def seat_fft(self, a_seat: np.ndarray) -> np.ndarray:
-        return _segment_fft(a_seat, self.starts, self.nperseg, self.window, self.f.size)
+        return segment_fft(a_seat, self.starts, self.nperseg, self.window, self.f.size)
 
     def stroke_fft(self, x_rel: np.ndarray) -> np.ndarray:
-        return _segment_fft(x_rel, self.starts, self.nperseg, self.window, self.f.size)
+        return segment_fft(x_rel, self.starts, self.nperseg, self.window, self.f.size)
 
     def transmissibility(self, Y: np.ndarray) -> np.ndarray:
         Sxy = np.mean(np.conj(self.Xb) * Y, axis=0)
@@ -127,28 +128,6 @@ class RunData:
         """Per-bin ``20 log10(T_model / T_meas)`` (all kept bins)."""
         Tmod = self.transmissibility(self.seat_fft(a_seat_model))
         return DB * (np.log(np.maximum(Tmod, _EPS)) - np.log(np.maximum(self.Tm, _EPS)))
-
-
-def _segment_fft(a: np.ndarray, starts: np.ndarray, nper: int, window: np.ndarray, nf: int) -> np.ndarray:
-    idx = starts[:, None] + np.arange(nper)[None, :]
-    seg = np.asarray(a, dtype=float)[idx]
-    seg = seg - seg.mean(axis=1, keepdims=True)            # scipy's detrend='constant'
-    return np.fft.rfft(seg * window, axis=1)[:, :nf]
-
-
-def segment_plan(n: int, fs: float, seg_s: float = SEG_S, skip_s: float = SKIP_S) -> tuple[int, np.ndarray]:
-    """Welch segments (length, start indices) of a run of ``n`` samples: as
-    scipy.signal.welch with Hann, 50 % overlap, after dropping ``skip_s``.
-    A run shorter than two segments after the skip gets three segments of half
-    its length (coarser bins; the reader warns about such short runs)."""
-    n0 = int(round(skip_s * fs))
-    avail = n - n0
-    nper = int(min(avail, max(16, round(seg_s * fs))))
-    if avail < 2 * nper:
-        nper = max(16, avail // 2)
-    step = nper - nper // 2
-    k = 1 + (avail - nper) // step
-    return nper, n0 + step * np.arange(k)
 
 
 def prepare(run: MeasuredRun, seg_s: float = SEG_S) -> RunData:
@@ -168,18 +147,18 @@ def prepare_arrays(name: str, fs: float, load_kg: float, controller: str, a_base
     df = fs / nper
     nf = min(int(math.floor(EDGES[-1, 1] / df)) + 2, nper // 2 + 1)
     f = np.arange(nf) * df
-    Xb = _segment_fft(a_base, starts, nper, window, nf)
+    Xb = segment_fft(a_base, starts, nper, window, nf)
     Sbb = np.mean(np.abs(Xb) ** 2, axis=0)
     inband = (f >= 0.5) & (f <= 10.0)
     ref = float(np.median(Sbb[inband])) if inband.any() else float(np.max(Sbb))
     excited = Sbb >= EXCITED_FRACTION * ref
     band_bins = [np.nonzero((f >= lo) & (f < hi) & excited)[0] for lo, hi in EDGES]
-    Ym = _segment_fft(a_seat, starts, nper, window, nf)
+    Ym = segment_fft(a_seat, starts, nper, window, nf)
     rd = RunData(name=name, fs=float(fs), load_kg=float(load_kg), controller=controller, a_base=a_base,
                  u=np.ascontiguousarray(u, dtype=float), a_seat=np.asarray(a_seat, dtype=float),
                  x_rel=np.asarray(x_rel, dtype=float), seg_s=nper / fs, nperseg=nper, starts=starts,
                  window=window, f=f, Xb=Xb, Sbb=Sbb, band_bins=band_bins, excited=excited, Ym=Ym,
-                 Tm=np.zeros(nf), Xm=_segment_fft(x_rel, starts, nper, window, nf),
+                 Tm=np.zeros(nf), Xm=segment_fft(x_rel, starts, nper, window, nf),
                  crit=criteria.plan(a_base, a_seat, x_rel, fs),
                  meta=dict(meta or {}))
     rd.Tm = rd.transmissibility(Ym)
