@@ -2,8 +2,8 @@
 
 Each schema is checked as a draft 2020-12 schema, then real files and documents
 the code writes are validated against it: a simulated run's sidecar, plant
-files, a diagnosis of the smallest case, benchmark and evaluate JSON, the export
-contract of the shipped policy, and the sweep's results writer. Documents the
+files, sensors files, a diagnosis of the smallest case, benchmark and evaluate
+JSON, the export contract of the shipped policy, and the sweep's results writer. Documents the
 code refuses are refused by the schema too, where the schema can say it. The
 costlier real outputs (a full ONNX export, ``bench speed``, a Ray sweep) are
 marked slow.
@@ -27,8 +27,9 @@ from conftest import ROOT
 
 jsonschema = pytest.importorskip("jsonschema", reason="jsonschema is in the dev extra (pip install -e '.[dev]')")
 
-SHIPPED = {"run-sidecar", "plant-file", "diagnosis", "policy-contract", "sweep-results", "benchmark-paper",
-           "benchmark-controllers", "benchmark-robustness", "bench-speed", "bench-accuracy", "evaluate"}
+SHIPPED = {"run-sidecar", "plant-file", "sensors-file", "diagnosis", "policy-contract", "sweep-results",
+           "benchmark-paper", "benchmark-controllers", "benchmark-robustness", "bench-speed", "bench-accuracy",
+           "evaluate"}
 
 
 def errors(doc, name: str) -> list[str]:
@@ -176,11 +177,152 @@ def test_plant_files_the_reader_refuses_break_the_schema_too():
     assert not errors(good, "plant-file")
 
 
+# ----------------------------------------------------------------------------- sensors files
+
+def test_sensors_schema_holds_exactly_the_readers_channels_keys_and_ranges():
+    from seat_env import sensor_chain as sc
+
+    s = schemas.load("sensors-file")
+    assert set(s["properties"]) == {"schema", *sc.CHANNELS} and s["additionalProperties"] is False
+    assert s["properties"]["schema"]["const"] == sc.SCHEMA and "required" not in s
+    ch = s["$defs"]["channel"]
+    assert list(ch["properties"]) == list(sc.KEYS) and ch["additionalProperties"] is False
+    number = {k: v["anyOf"][0] for k, v in ch["properties"].items()}
+    assert (number["gain"]["minimum"], number["gain"]["maximum"]) == sc.GAIN_RANGE
+    assert (number["skew_s"]["minimum"], number["skew_s"]["maximum"]) == (-sc.MAX_SKEW_S, sc.MAX_SKEW_S)
+    assert (number["highpass_hz"]["minimum"], number["highpass_hz"]["maximum"]) == sc.HIGHPASS_RANGE_HZ
+    assert number["lowpass_hz"]["minimum"] == sc.LOWPASS_MIN_HZ
+    assert number["lowpass_order"]["enum"] == list(sc.LOWPASS_ORDERS)
+
+
+SENSOR_CHAINS = [dict(gain=0.9200782377667461, skew_s=1e-05), dict(lowpass_hz=40.000001, lowpass_order=4, offset=-0.0123),
+                 dict(highpass_hz=0.8, drift_per_s=-2e-4), dict(gain=20.0, skew_s=-0.5, highpass_hz=1e-4,
+                                                                lowpass_hz=0.5, lowpass_order=1, offset=3.0e5,
+                                                                drift_per_s=1e-12)]
+
+
+def test_written_and_exported_sensors_files_follow_the_schema(diagnosis_outputs, tmp_path):
+    """Files of ``write_sensors`` (every key, at the ends of its ranges), the fitted chain of a
+    real diagnosis (``--export-sensors``) and the example of the format's page."""
+    import re
+
+    from seat_env.config import read_yaml
+    from seat_env.sensor_chain import ChannelChain, SensorChain, read_sensors, write_sensors
+
+    for i, kw in enumerate(SENSOR_CHAINS):
+        chain = SensorChain(a_seat=ChannelChain(**kw), x_rel=ChannelChain(**SENSOR_CHAINS[i - 1]))
+        p = write_sensors(tmp_path / f"s{i}.yaml", chain, "a header", {"a_seat": {"gain": "a note"}})
+        assert read_sensors(p) == chain
+        assert_valid(read_yaml(p), "sensors-file")
+    exported = diagnosis_outputs["sensors_file"]
+    assert read_sensors(exported).is_ideal and "schema: seat-env/sensors/1" in exported.read_text()
+    assert_valid(read_yaml(exported), "sensors-file")
+    page = (ROOT / "docs" / "formats" / "sensor-chain.md").read_text()
+    example = re.search(r"## Example\n\n```yaml\n(.*?)```", page, re.S).group(1)
+    (tmp_path / "example.yaml").write_text(example)
+    assert not read_sensors(tmp_path / "example.yaml").is_ideal
+    assert_valid(read_yaml(tmp_path / "example.yaml"), "sensors-file")
+
+
+GOOD_SENSORS = ["{}\n", "a_seat: null\nx_rel: {}\n", "schema: seat-env/sensors/1\na_base: {gain: 1}\n",
+                "a_seat: {gain: 1e-1, skew_s: -4e-3}\n",                 # YAML 1.1 reads both as text
+                "a_seat: {gain: ' 0.92 ', lowpass_hz: '1_000.5', lowpass_order: '2'}\n",
+                "x_rel: {lowpass_hz: 30, lowpass_order: 2.0}\n", "a_base: {offset: -1.5e+300, drift_per_s: .5}\n"]
+
+
+@pytest.mark.parametrize("text", GOOD_SENSORS)
+def test_sensors_files_the_reader_accepts_follow_the_schema(tmp_path, text):
+    from seat_env.config import read_yaml
+    from seat_env.sensor_chain import read_sensors
+
+    (tmp_path / "s.yaml").write_text(text)
+    read_sensors(tmp_path / "s.yaml")
+    assert_valid(read_yaml(tmp_path / "s.yaml"), "sensors-file")
+
+
+BAD_SENSORS = [
+    ("a_sat: {gain: 0.9}\n", "unknown channel 'a_sat'"),
+    ("a_seat: {gian: 0.9}\n", "a_seat: unknown key 'gian'"),
+    ("a_seat: {gain: abc}\n", "a_seat.gain: 'abc' is not a number"),
+    ("a_seat: {gain: 0.9 V}\n", "a_seat.gain: '0.9 V' is not a number"),
+    ("a_seat: {gain: '1__0'}\n", "is not a number"),
+    ("a_seat: {gain: 0}\n", "a_seat.gain: 0 is outside"),
+    ("a_seat: {gain: 20.5}\n", "a_seat.gain: 20.5 is outside"),
+    ("a_seat: {gain: true}\n", "a_seat.gain: expected a number"),
+    ("a_seat: {gain: null}\n", "a_seat.gain: expected a number"),
+    ("a_seat: {gain: [1]}\n", "a_seat.gain: expected a number"),
+    ("a_base: {skew_s: 6}\n", "a_base.skew_s: 6 s is beyond"),
+    ("a_base: {skew_s: -0.51}\n", "a_base.skew_s: -0.51 s is beyond"),
+    ("a_base: {highpass_hz: 0.00005}\n", "a_base.highpass_hz: 5e-05 Hz is outside"),
+    ("a_base: {highpass_hz: 60}\n", "a_base.highpass_hz: 60 Hz is outside"),
+    ("a_base: {highpass_hz: null}\n", "a_base.highpass_hz: expected a number"),
+    ("x_rel: {lowpass_hz: 0.4}\n", "x_rel.lowpass_hz: 0.4 Hz is below"),
+    ("x_rel: {lowpass_order: 2}\n", "x_rel.lowpass_order: given without lowpass_hz"),
+    ("x_rel: {lowpass_hz: 30, lowpass_order: 5}\n", "x_rel.lowpass_order: expected 1, 2, 3 or 4"),
+    ("x_rel: {lowpass_hz: 30, lowpass_order: 2.5}\n", "x_rel.lowpass_order: expected 1, 2, 3 or 4"),
+    ("a_seat: {offset: .inf}\n", "a_seat.offset: inf is not finite"),
+    ("a_seat: {drift_per_s: -.inf}\n", "a_seat.drift_per_s: -inf is not finite"),
+    ("a_seat: {offset: '1e999'}\n", "not finite"),          # a numeral too large: not expressible, see below
+    ("a_seat: [1, 2]\n", "a_seat: expected a mapping"),
+    ("a_seat: 0.9\n", "a_seat: expected a mapping"),
+    ("- a_seat\n", "expected a mapping of channels"),
+    ("schema: seat-env/sensors/9\n", "schema"),
+    ("schema: null\n", "schema"),
+]
+
+
+@pytest.mark.parametrize("text, needle", BAD_SENSORS)
+def test_sensors_files_the_reader_refuses_break_the_schema_too(tmp_path, text, needle):
+    """The reader's one-line refusals, and the schema refuses each file too (but a numeral's
+    range and .nan, which the schema cannot see: its description says so)."""
+    from seat_env.config import read_yaml
+    from seat_env.errors import InputError
+    from seat_env.sensor_chain import read_sensors
+
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    with pytest.raises(InputError) as exc:
+        read_sensors(p)
+    msg = str(exc.value)
+    assert needle in msg and str(p) in msg and "\n" not in msg, msg
+    if "1e999" not in text:
+        assert errors(read_yaml(p), "sensors-file"), text
+
+
+def test_what_the_sensors_schema_cannot_see_is_in_its_description(tmp_path):
+    """A numeral's value and .nan pass the schema; the reader refuses them, as the schema's
+    description says. The numeral pattern accepts what Python's float() reads, no more."""
+    import re
+
+    from seat_env.config import read_yaml
+    from seat_env.errors import InputError
+    from seat_env.sensor_chain import chain_from_mapping
+
+    s = schemas.load("sensors-file")
+    assert ".nan" in s["description"] and "the reader checks its range" in s["description"]
+    for text in ("a_seat: {gain: '100'}\n", "a_seat: {gain: .nan}\n"):
+        (tmp_path / "s.yaml").write_text(text)
+        data = read_yaml(tmp_path / "s.yaml")
+        assert not errors(data, "sensors-file")
+        with pytest.raises(InputError):
+            chain_from_mapping(data, "s.yaml")
+    numeral = re.compile(s["$defs"]["numeral"]["pattern"])
+    for text in ("1", "-1", "+1.5", "1.", ".5", "1e-3", "1E+3", "1.5e3", " 2 ", "1_000", "1_000.000_1", "0.1e1_0",
+                 "x", "", ".", "e3", "1e", "1__0", "_1", "1_", "1._5", "1.5_", "0x10", "1,5", "inf", "nan", "- 1"):
+        try:
+            float(text.strip())
+            reads = True
+        except ValueError:
+            reads = False
+        assert bool(numeral.search(text)) == (reads and text.strip() not in ("inf", "nan")), text
+
+
 # ----------------------------------------------------------------------------- diagnosis
 
 @pytest.fixture(scope="module")
-def diagnosis_docs(tmp_path_factory):
-    """The smallest diagnoses: nominal runs (nothing to find) and a table (one candidate)."""
+def diagnosis_outputs(tmp_path_factory):
+    """The smallest diagnoses: nominal runs (nothing to find; with the fitted sensors file,
+    ``--export-sensors``) and a table (one candidate)."""
     from seat_env.diagnosis import fit, run_diagnosis
     from seat_env.excitation import white_noise
     from seat_env.presets import load_params
@@ -197,13 +339,19 @@ def diagnosis_docs(tmp_path_factory):
         run = simulate(params, 55.0, white_noise(1.36, 20.0, 500.0, seed=seed), ctrl, name=name)
         write_run(run, d / folder)
     runs = run_diagnosis(d / "runs", holdout=d / "hold", json_out=d / "runs.json", progress=False, budget=tiny,
-                         effects=["control_delay"], calibrations=[], workers=1)
+                         effects=["control_delay"], calibrations=[], workers=1, export_sensors=d / "sensors.yaml")
     table = d / "t.csv"
     table.write_text("load_kg,controller,rms_ms2,tfe,s_tx_mm\n55,skyhook,1.02,1.018,14.8\n55,skyhook,1.36,1.016,21.5\n")
     summary = run_diagnosis(table, json_out=d / "table.json", progress=False, budget=tiny,
                             effects=["control_delay"], calibrations=[], workers=1)
-    return [json.loads((d / "runs.json").read_text()), json.loads((d / "table.json").read_text()),
+    docs = [json.loads((d / "runs.json").read_text()), json.loads((d / "table.json").read_text()),
             as_json(runs), as_json(summary)]
+    return {"docs": docs, "sensors_file": d / "sensors.yaml"}
+
+
+@pytest.fixture(scope="module")
+def diagnosis_docs(diagnosis_outputs):
+    return diagnosis_outputs["docs"]
 
 
 def test_diagnosis_documents_follow_the_schema(diagnosis_docs):

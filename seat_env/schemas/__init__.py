@@ -5,6 +5,7 @@ and explained, for users, on its page of the docs (``docs/formats/``):
 
 - ``run-sidecar``: a measured run's ``NAME.json``;
 - ``plant-file``: a plant file's mapping, once its YAML is read;
+- ``sensors-file``: a sensors file's mapping (``seat-env/sensors/1``), once its YAML is read;
 - ``diagnosis``: ``seat-env diagnose --json`` (``seat-env/diagnosis/2``);
 - ``policy-contract``: ``policy.json`` of ``seat-env export-policy``;
 - ``sweep-results``: ``results.json`` of ``seat-env sweep``;
