@@ -115,3 +115,7 @@ def test_one_case_end_to_end(tmp_path):
     doc = json.loads(out.read_text())
     assert doc["schema"] == "seat-env/benchmark-diagnosis/1" and len(doc["cases"]) == 2
     assert "single causes named exactly" in r.stdout
+    pytest.importorskip("jsonschema", reason="jsonschema is in the dev extra")
+    from seat_env import schemas
+
+    schemas.validate(doc, "benchmark-diagnosis")           # the full search's answer (tests/test_schemas.py: a narrow one)

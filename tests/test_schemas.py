@@ -3,7 +3,8 @@
 Each schema is checked as a draft 2020-12 schema, then real files and documents
 the code writes are validated against it: a simulated run's sidecar, plant
 files, sensors files, a diagnosis of the smallest case, benchmark and evaluate
-JSON, the export contract of the shipped policy, and the sweep's results writer. Documents the
+JSON (``benchmark diagnosis`` on two small cases), the export contract of the
+shipped policy, and the sweep's results writer. Documents the
 code refuses are refused by the schema too, where the schema can say it. The
 costlier real outputs (a full ONNX export, ``bench speed``, a Ray sweep) are
 marked slow.
@@ -28,8 +29,8 @@ from conftest import ROOT
 jsonschema = pytest.importorskip("jsonschema", reason="jsonschema is in the dev extra (pip install -e '.[dev]')")
 
 SHIPPED = {"run-sidecar", "plant-file", "sensors-file", "diagnosis", "policy-contract", "sweep-results",
-           "benchmark-paper", "benchmark-controllers", "benchmark-robustness", "bench-speed", "bench-accuracy",
-           "evaluate"}
+           "benchmark-paper", "benchmark-controllers", "benchmark-robustness", "benchmark-diagnosis", "bench-speed",
+           "bench-accuracy", "evaluate"}
 
 
 def errors(doc, name: str) -> list[str]:
@@ -464,6 +465,129 @@ def test_bench_accuracy_and_evaluate_json_follow_the_schemas(tmp_path, monkeypat
         assert main(["evaluate", "--agent", *agent, "--load", "55", "--rms", "1.0,1.5", "--duration", "3",
                      "--seed", "0", "--json", str(out), "--effect", "control_delay:delay_s=0.03"]) == 0
         assert_valid(json.loads(out.read_text()), "evaluate")
+
+
+@pytest.fixture(scope="module")
+def benchmark_diagnosis_doc(tmp_path_factory):
+    """``seat-env benchmark diagnosis --json`` on the two 12 s cases of seed 71 (a calibration
+    error of k_stop and none), in this process: the real draws, stand, runs, scoring, summary and
+    writer; the diagnosis of each case searches k_stop alone on a tiny budget (the full search
+    takes minutes per case)."""
+    import seat_env.diagnosis as diagnosis
+    from seat_env.diagnosis import fit
+
+    full = diagnosis.run_diagnosis
+    tiny = fit.Budget(init_per_param=2, init_min=3, n_starts=1, ls_per_param=1, name="tiny")
+
+    def narrow(*args, **kwargs):
+        return full(*args, **{**kwargs, "budget": tiny, "effects": [], "calibrations": ["k_stop"]})
+
+    out = tmp_path_factory.mktemp("bench-diag") / "b.json"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(diagnosis, "run_diagnosis", narrow)          # run_case imports it when it runs
+        assert main(["benchmark", "diagnosis", "--cases", "2", "--duration", "12", "--seed", "71", "--workers", "1",
+                     "--quiet", "--json", str(out)]) == 0
+    return json.loads(out.read_text())
+
+
+def test_benchmark_diagnosis_json_follows_the_schema(benchmark_diagnosis_doc):
+    doc = benchmark_diagnosis_doc
+    assert [c["kind"] for c in doc["cases"]] == ["calibration", "none"]
+    named = doc["cases"][0]
+    assert named["truth_causes"] == named["answer_causes"] == ["calibration:k_stop"]
+    assert named["errors"] and named["covered"] and named["answer"][0]["params_interval"]
+    assert_valid(doc, "benchmark-diagnosis")
+
+
+def test_benchmark_diagnosis_schema_names_the_codes_kinds_causes_and_faults():
+    from seat_env.diagnosis import benchmark as bd
+    from seat_env.diagnosis.candidates import CALIBRATION_KEYS
+    from seat_env.plant.effects import EFFECTS
+
+    s = schemas.load("benchmark-diagnosis")
+    d = s["$defs"]
+    assert d["case"]["properties"]["kind"]["enum"] == list(bd.KINDS)
+    assert s["properties"]["settings"]["properties"]["kind_share"]["required"] == list(bd.KIND_SHARE)
+    assert d["truth_effect"]["properties"]["name"]["enum"] == list(EFFECTS)
+    assert d["truth_calibration"]["properties"]["name"]["enum"] == list(CALIBRATION_KEYS)
+    assert d["truth_sensor"]["properties"]["name"]["enum"] == list(bd.SENSOR_CHANNELS)
+    assert d["truth_sensor"]["properties"]["fault"]["enum"] == list(bd.SENSOR_FAULTS)
+    assert d["case"]["properties"]["duration_s"]["minimum"] == bd.MIN_DURATION_S
+    for name, eff in EFFECTS.items():                        # each effect's keys, in truth and answer
+        then = [a["then"] for a in d["truth_effect"]["allOf"] if a["if"]["properties"]["name"]["const"] == name]
+        assert then[0]["properties"]["params"]["propertyNames"]["enum"] == [p.key for p in eff.params]
+
+
+def test_benchmark_diagnosis_schema_holds_every_part_the_draws_make(benchmark_diagnosis_doc):
+    """The truth of every kind as the benchmark draws it (100 draws of each), scored against
+    itself, in a real document's case (checked against the schema's case definition)."""
+    import numpy as np
+
+    from seat_env.diagnosis import benchmark as bd
+    from seat_env.presets import load_params
+
+    s = schemas.load("benchmark-diagnosis")
+    v = jsonschema.Draft202012Validator({"$defs": s["$defs"], "$ref": "#/$defs/case"})
+    case, rng, nominal = copy.deepcopy(benchmark_diagnosis_doc["cases"][0]), np.random.default_rng(5), load_params("paper")
+    for _ in range(100):
+        parts = [bd.draw_effect(rng), bd.draw_calibration(rng, nominal), bd.draw_sensor(rng, 500.0)]
+        for part in parts:
+            answer = {"kind": part["kind"], "name": part["name"], "form": None, "params": part["params"],
+                      "params_interval": {k: [v, None] for k, v in part["params"].items()}}
+            case.update(kind=part["kind"], truth=[part], answer=[answer],
+                        **bd.score([part], [answer], "complete", part["kind"]))
+            assert not list(v.iter_errors(as_json(case))), part
+        case.update(kind="compound", truth=parts[1:], answer=[], **bd.score(parts[1:], [], "partly", "compound"))
+        assert not list(v.iter_errors(as_json(case))), parts[1:]
+    cal = case["truth"][0]
+    cal["params"]["m_frame" if cal["name"] != "m_frame" else "x_stop"] = 0.01   # a calibration part: its key alone
+    assert list(v.iter_errors(as_json(case)))
+
+
+def test_benchmark_diagnosis_schema_refuses_broken_documents(benchmark_diagnosis_doc):
+    def broken(change):
+        d = copy.deepcopy(benchmark_diagnosis_doc)
+        change(d)
+        return d
+
+    truth = benchmark_diagnosis_doc["cases"][0]["truth"][0]
+    refused = [
+        lambda d: d.update(schema="seat-env/benchmark-diagnosis/2"),
+        lambda d: d.pop("summary"),
+        lambda d: d.update(cases=[]),
+        lambda d: d["settings"].update(budget="full"),
+        lambda d: d["settings"].update(address="auto"),                    # on Ray: a cluster line, no workers
+        lambda d: d["settings"]["kind_share"].pop("none"),
+        lambda d: d["summary"]["single"].update(rate=1.5),
+        lambda d: d["summary"]["by_kind"].update(none={"n": 0, "hits": 0, "rate": None}),
+        lambda d: d["summary"]["by_sensor_fault"].update(notch={"n": 1, "hits": 0, "rate": 0.0}),
+        lambda d: d["summary"]["confusion"].update({"effect:nope": {"none": 1}}),
+        lambda d: d["summary"]["time_s"].update(median=None),
+        lambda d: d["cases"][0].update(kind="single"),
+        lambda d: d["cases"][0].update(fs=2000.0),
+        lambda d: d["cases"][0].update(extra=1),
+        lambda d: d["cases"][0].pop("line"),
+        lambda d: d["cases"][0].update(primary="k_stop"),
+        lambda d: d["cases"][0]["truth"][0].pop("factor"),
+        lambda d: d["cases"][0]["truth"][0].update(params={"x_stop": truth["params"]["k_stop"]}),
+        lambda d: d["cases"][0]["truth"][0].update(name="delta", params={"delta": 300.0}),
+        lambda d: d["cases"][0].update(truth=[{"kind": "effect", "name": "stiction", "params": {"delay_s": 0.03}}]),
+        lambda d: d["cases"][0].update(truth=[{"kind": "sensor", "name": "a_seat", "fault": "lowpass",
+                                               "params": {"lowpass_hz": 40.0}}]),
+        lambda d: d["cases"][0].update(truth=[{"kind": "sensor", "name": "u", "fault": "gain",
+                                               "params": {"gain": 0.9}}]),
+        lambda d: d["cases"][0]["answer"][0].pop("form"),
+        lambda d: d["cases"][0]["answer"][0].update(params_interval={"k_stop": [1.0]}),
+        lambda d: d["cases"][0]["answer"].append({"kind": "sensor", "name": "a_seat", "form": "chain",
+                                                  "params": {"lowpass_order": 2}, "params_interval": None}),
+        lambda d: d["cases"][0]["errors"][0].update(rel_error=-0.1),
+        lambda d: d["cases"][0]["covered"][0].update(inside="yes"),
+    ]
+    assert not errors(broken(lambda d: d["cases"][0]["answer"].append(
+        {"kind": "sensor", "name": "a_seat", "form": "chain", "params": {"lowpass_hz": 40.0, "lowpass_order": 2},
+         "params_interval": {"lowpass_hz": [38.0, 42.0], "lowpass_order": [None, None]}})), "benchmark-diagnosis")
+    for i, change in enumerate(refused):
+        assert errors(broken(change), "benchmark-diagnosis"), i
 
 
 @pytest.mark.slow

@@ -9,8 +9,9 @@ and explained, for users, on its page of the docs (``docs/formats/``):
 - ``diagnosis``: ``seat-env diagnose --json`` (``seat-env/diagnosis/2``);
 - ``policy-contract``: ``policy.json`` of ``seat-env export-policy``;
 - ``sweep-results``: ``results.json`` of ``seat-env sweep``;
-- ``benchmark-paper``, ``benchmark-controllers``, ``benchmark-robustness``: the
-  ``--json`` of ``seat-env benchmark paper``, ``controllers`` and ``robustness``;
+- ``benchmark-paper``, ``benchmark-controllers``, ``benchmark-robustness``,
+  ``benchmark-diagnosis``: the ``--json`` of ``seat-env benchmark paper``,
+  ``controllers``, ``robustness`` and ``diagnosis`` (``seat-env/benchmark-diagnosis/1``);
 - ``bench-speed``, ``bench-accuracy``: the ``--json`` of ``seat-env bench speed``
   and ``bench accuracy``;
 - ``evaluate``: ``seat-env evaluate --json``.
