@@ -39,6 +39,8 @@ def test_wheel_has_no_top_level_agents_and_works(tmp_path):
     tops = {n.split("/")[0] for n in names}
     assert "agents" not in tops and "seat_env" in tops and not any(n.endswith(".pth") for n in names)
     assert "seat_env/agents/training/run.py" in names and "seat_env/configs/plant/paper.yaml" in names
+    shipped = {p.name for p in (ROOT / "seat_env" / "schemas").glob("*.schema.json")}
+    assert shipped and {n.rsplit("/", 1)[1] for n in names if n.startswith("seat_env/schemas/")} >= shipped
     for f in ("best.zip", "robust.zip", "MODEL_CARD.md", "ROBUST_MODEL_CARD.md"):
         member = f"seat_env/agents/pretrained/{f}"
         assert zipfile.ZipFile(wheel).read(member) == (ROOT / member).read_bytes()
