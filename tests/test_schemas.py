@@ -564,6 +564,9 @@ def test_benchmark_diagnosis_schema_refuses_broken_documents(benchmark_diagnosis
         lambda d: d["summary"]["confusion"].update({"effect:nope": {"none": 1}}),
         lambda d: d["summary"]["time_s"].update(median=None),
         lambda d: d["cases"][0].update(kind="single"),
+        lambda d: d["cases"][0].update(kind="none"),                       # a truth of one part is not none
+        lambda d: d["cases"][0].update(kind="sensor"),                     # nor a sensor fault
+        lambda d: d["cases"][1].update(kind="compound"),                   # a compound has two parts
         lambda d: d["cases"][0].update(fs=2000.0),
         lambda d: d["cases"][0].update(extra=1),
         lambda d: d["cases"][0].pop("line"),
