@@ -91,9 +91,13 @@ def _model_based(params, control_hz: float, band_hz) -> list[Entry]:
 
 
 def causal_sweep(params, control_hz: float = 100.0, band_hz=(0.5, 10.0), families=FAMILIES) -> list[Entry]:
-    """Every swept controller of ``families``, built from the model preset ``params``."""
-    entries = _classic(params) + _comfort(params, control_hz, band_hz) + _model_based(params, control_hz, band_hz)
+    """Every swept controller of ``families``, built from the model preset ``params``
+    (only the groups that hold one of ``families`` are built: the model-based laws
+    solve their designs and fit the AR predictor when they are made)."""
     unknown = set(families) - set(FAMILIES)
     if unknown:
         raise ValueError(f"unknown controller families {sorted(unknown)} (known: {', '.join(FAMILIES)})")
+    groups = ((CLASSICAL + GUARDS, lambda: _classic(params)), (COMFORT, lambda: _comfort(params, control_hz, band_hz)),
+              (MODEL_BASED, lambda: _model_based(params, control_hz, band_hz)))
+    entries = [e for names, build in groups if set(names) & set(families) for e in build()]
     return [e for e in entries if e.family in families]
