@@ -115,12 +115,18 @@ def test_trainer_key_is_checked_before_anything_is_made(tmp_path):
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
 
 
-def test_benchmark_training_reports_the_trainers_side_by_side(tmp_path):
+def test_benchmark_training_reports_the_trainers_side_by_side(tmp_path, monkeypatch):
     """Both rows, from fresh starts, scored against one front (here a short one: the
-    command's own is 120 s at the six points on seeds 32001-32002)."""
+    command's own is 120 s at the six points on seeds 32001-32002). The bare env's
+    reference rate is measured in 0.1 s windows instead of 1 s: a 2048-step training
+    runs far below it, so the fraction's bounds do not hang on its precision."""
+    from seat_env.benchmark import training
     from seat_env.benchmark.controllers import run_controller_benchmark
     from seat_env.benchmark.families import CLASSICAL
     from seat_env.benchmark.training import format_training, run_training_benchmark
+
+    bare_env_rate = training.bare_env_rate
+    monkeypatch.setattr(training, "bare_env_rate", lambda n, kw: bare_env_rate(n, kw, window_s=0.1, rounds=3))
 
     front = run_controller_benchmark(policy=None, seeds=[32001], duration_s=6.0, loads=[55.0, 90.0],
                                      rms_values=[1.02, 1.36, 1.91], progress=False, limit="off", families=CLASSICAL)
@@ -186,12 +192,14 @@ def test_batched_runs_log_the_same_tags_and_export_like_sb3_runs(tmp_path):
 
 def test_scoring_during_training_does_not_change_the_training(tmp_path):
     """The benchmark's scores load a policy (a network is built from torch's generator)
-    in the training process; the run must go on as if unscored."""
+    in the training process; the run must go on as if unscored. The front is the classical
+    one the benchmark scores against (FrontClock scores the classical margins only)."""
+    from seat_env.benchmark.controllers import run_controller_benchmark
+    from seat_env.benchmark.families import CLASSICAL
     from seat_env.benchmark.training import FrontClock
-    from seat_env.sweep.validation import validation_front
 
-    front = validation_front({"plant": "paper", "seeds": [32001], "duration_s": 4.0, "loads": [55.0],
-                              "rms": [1.36]})
+    front = run_controller_benchmark(policy=None, seeds=[32001], duration_s=4.0, loads=[55.0], rms_values=[1.36],
+                                     progress=False, limit="off", families=CLASSICAL)
     over = ["trainer=batched", "n_envs=4", "hyper.n_steps=128", "hyper.batch_size=128", "hyper.n_epochs=1",
             "eval.every_steps=1000000", "checkpoint_every=1000000", "env.episode_s=3"]
     finals = []
