@@ -97,7 +97,22 @@ def test_evaluate_refusals(tmp_path, capsys):
     assert res.returncode == 2
 
 
-def test_benchmark_speed_quick(tmp_path, capsys):
+def test_benchmark_speed_quick(tmp_path, capsys, monkeypatch):
+    """The command's figures and goals; its timing windows (0.2 s with --quick) cut to
+    0.05 s: the test checks what is reported, not how precisely."""
+    import inspect
+
+    from seat_env.benchmark import speed
+
+    def shorter(timed):
+        def run(*args, **kwargs):
+            bound = inspect.signature(timed).bind(*args, **kwargs)
+            bound.arguments["window_s"] /= 4
+            return timed(*bound.args, **bound.kwargs)
+        return run
+
+    for name in ("env_step_rates", "kernel_rate", "vector_rates"):
+        monkeypatch.setattr(speed, name, shorter(getattr(speed, name)))
     out = tmp_path / "s.json"
     res = run_main(capsys, "benchmark", "speed", "--quick", "--json", str(out))
     assert res.returncode == 0, res.stderr
