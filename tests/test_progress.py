@@ -133,16 +133,24 @@ def assert_plain_progress(lines: list[str], desc: str) -> None:
 BENCH = ["benchmark", "controllers", "--seeds", "31001", "--duration", "3"]
 
 
-def test_a_command_with_a_bar_on_a_terminal_in_a_file_and_quiet(tmp_path):
+def test_a_command_with_a_bar_on_a_terminal_in_a_file_and_quiet(tmp_path, monkeypatch, capsys):
     """The cheapest command with a bar: a bar on a terminal, plain lines in a file, nothing
-    with --quiet; its output the same each time."""
+    with --quiet; its output the same each time. The terminal and --quiet runs are the
+    console script (a pseudo-terminal; a whole process's stderr), the file run is
+    ``seat_env.cli.main`` in this process with its stderr a file."""
+    from seat_env.cli import main
+
     res, shown = on_terminal(seat_env(*BENCH))
     assert res.returncode == 0, shown[-2000:]
     frames = re.findall(r"benchmark controllers: +\d+%\|[^\r]*\| \d/6 ", shown)
     assert re.search(r"\r(?!\n)", shown) and len(frames) >= 2 and " start, " not in shown, shown
     log = tmp_path / "stderr.log"
-    with open(log, "wb") as fh:
-        lines = subprocess.run(seat_env(*BENCH), stdout=subprocess.PIPE, stderr=fh, timeout=600)
+    capsys.readouterr()
+    with open(log, "w") as fh:
+        monkeypatch.setattr(sys, "stderr", fh)
+        code = main(BENCH)
+        monkeypatch.undo()
+    lines = subprocess.CompletedProcess(BENCH, code, capsys.readouterr().out.encode())
     assert lines.returncode == 0 and b"\r" not in log.read_bytes()
     assert_plain_progress(log.read_text().splitlines(), "benchmark controllers")
     quiet = subprocess.run(seat_env(*BENCH, "--quiet"), capture_output=True, timeout=600)
