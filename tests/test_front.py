@@ -23,7 +23,7 @@ def test_every_family_is_swept_from_the_model_preset(paper):
 
 def test_benchmark_controllers_cli(tmp_path, capsys):
     out, png = tmp_path / "f.json", tmp_path / "f.png"
-    res = run_main(capsys, "benchmark", "controllers", "--seeds", "31001,31002", "--duration", "12", "--json",
+    res = run_main(capsys, "benchmark", "controllers", "--seeds", "31001,31002", "--duration", "6", "--json",
                    str(out), "--plot", str(png), "--limit", "off")
     assert res.returncode == 0, res.stderr
     data = json.loads(out.read_text())

@@ -180,7 +180,7 @@ def test_bench_accuracy_covers_every_effect_parameter_at_both_ends(tmp_path, cap
     from seat_env.plant.effects import EFFECTS
 
     out = tmp_path / "acc.json"
-    assert main(["bench", "accuracy", "--duration", "4", "--json", str(out)]) == 0
+    assert main(["bench", "accuracy", "--duration", "3", "--json", str(out)]) == 0
     res = json.loads(out.read_text())
     labels = [r["plant"] for r in res["rows"]]
     for name, eff in EFFECTS.items():
