@@ -32,9 +32,14 @@ TINY = {"n_envs": 4, "hyper.n_steps": 256, "hyper.batch_size": 256, "eval.durati
         "eval.every_steps": 10 ** 7, "checkpoint_every": 10 ** 7}
 
 
+#: Validation on two of the six front points (55 kg at the lowest and highest intensity) in 5 s
+#: runs: every family's front and the policy's intervals over two seeds, on fewer runs.
+TINY_VALIDATION = {"duration_s": 5.0, "seeds": [32001, 32002], "loads": [55.0], "rms": [1.02, 1.91]}
+
+
 def tiny_config(tmp_path: Path, total: int, trials: int = 2, **extra) -> Path:
     cfg = {"algo": "ppo", "total_timesteps": total, "trials": trials, "set": TINY, "eval_every": 2048,
-           "validation": {"duration_s": 6.0, "seeds": [32001, 32002]}, **extra}
+           "validation": TINY_VALIDATION, **extra}
     p = tmp_path / "tiny.yaml"
     p.write_text(json.dumps(cfg))
     return p
@@ -271,20 +276,21 @@ def test_two_trial_sweep_end_to_end(tmp_path, live_head, hermetic_environment):
     assert "2 of 2 trials done" in res.stdout and "| shipped | 2 of 2 |" in res.stdout and " ± " in res.stdout
     for t in record["trials"]:
         assert [h["timesteps"] for h in t["history"]] == [2048, 4096]  # reported at every evaluation
-        assert t["attempts"] == 1 and set(t["points"]) == {"55kg_1.02", "55kg_1.36", "55kg_1.91", "90kg_1.02",
-                                                             "90kg_1.36", "90kg_1.91"}
+        assert t["attempts"] == 1 and set(t["points"]) == {"55kg_1.02", "55kg_1.91"}  # every validation point
         trial = Path(t["path"])
         assert list(trial.glob("events.out.tfevents.*"))  # Tune's TensorBoard scalars
         assert list((trial / "train-1").glob("tb_*/events.out.tfevents.*"))  # SB3's, per trial
         assert [r["timesteps"] for r in reports(trial)] == [2048, 4096]
     best = record["best"]
     assert best["worst_margin"] == max(t["worst_margin"] for t in record["trials"])
-    assert json.loads((out / "front.json").read_text())["seeds"] == [32001, 32002]
+    front = json.loads((out / "front.json").read_text())
+    assert front["seeds"] == [32001, 32002] and front["duration_s"] == 5.0
+    assert [(p["load_kg"], p["rms_ms2"]) for p in front["points"]] == [(55.0, 1.02), (55.0, 1.91)]
     assert "Model card" in (out / "best.md").read_text()
     from seat_env.agents.policy import PolicyAgent
     from seat_env.sweep.validation import score
 
-    scored = score(PolicyAgent.load(out / "best.zip"), json.loads((out / "front.json").read_text()))
+    scored = score(PolicyAgent.load(out / "best.zip"), front)
     assert np.isclose(scored["summary"]["envelope"]["worst_margin"], best["worst_margin"], atol=1e-9)
 
 
@@ -294,24 +300,25 @@ def test_local_ray_beside_a_live_head_and_address_auto_joins_it(live_head):
     ray start here is a live head; --address auto (from the head's ray_current_cluster) and
     RAY_ADDRESS join that head (1 CPU)."""
     address, root = live_head
-    code = ("import sys, ray\nfrom seat_env.sweep.cluster import connect\n"
-            "for a, n in ((None, 2), ('auto', None)):\n"
+    # one process: the first two connections with the head's RAY_TMPDIR; the third with
+    # RAY_ADDRESS naming the head and the suite's own RAY_TMPDIR (argv)
+    code = ("import os, sys, ray\nfrom seat_env.sweep.cluster import connect\n"
+            "for a, n, environ in ((None, 2, {}), ('auto', None, {}),\n"
+            "                      ('auto', None, {'RAY_ADDRESS': sys.argv[1], 'RAY_TMPDIR': sys.argv[2]})):\n"
+            "    os.environ.update(environ)\n"
             "    info = connect(a, n)\n"
             "    print(info.line(), ray.get_runtime_context().gcs_address, sep='|', flush=True)\n"
             "    ray.shutdown()\n")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env(RAY_TMPDIR=str(root)),
-                         timeout=400)
+    res = subprocess.run([sys.executable, "-c", code, address, os.environ["RAY_TMPDIR"]], capture_output=True,
+                         text=True, env=env(RAY_TMPDIR=str(root)), timeout=400)
     assert res.returncode == 0, res.stderr[-2000:]
-    (local, local_gcs), (joined, joined_gcs) = [line.split("|") for line in res.stdout.splitlines()]
+    (local, local_gcs), (joined, joined_gcs), (named, named_gcs) = [line.split("|") for line in res.stdout.splitlines()]
     assert local == LOCAL_LINE and local_gcs != address
     recorded = root / "ray" / "ray_current_cluster"
     assert joined == f"Ray: cluster at {address} (from {recorded}, read by --address auto), 1 CPU"
     assert joined_gcs == address
-    code = "from seat_env.sweep.cluster import connect\nprint(connect('auto').line())"
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         env=env(RAY_ADDRESS=address), timeout=400)
-    assert res.stdout.strip() == f"Ray: cluster at {address} (from RAY_ADDRESS, read by --address auto), 1 CPU", \
-        res.stderr[-2000:]
+    assert named == f"Ray: cluster at {address} (from RAY_ADDRESS, read by --address auto), 1 CPU", res.stderr[-2000:]
+    assert named_gcs == address
 
 
 @pytest.mark.parametrize("flag, environ, says", [
