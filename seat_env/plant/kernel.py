@@ -256,6 +256,41 @@ def damper_force(x, v, z, i, P):
     return f_mr, dz
 
 
+@njit(**_HOT)
+def series_mount_force(x, v, z, i, xd, P):
+    """The damper behind a mount spring k_m (|| c_m) with clearance +-gap: ``(F_mr, z', x_d')``.
+
+    The piston is massless, so its velocity ``x_d'`` follows from force balance.
+    Not inlined: only plants with a series mount call it, and the nominal plant's
+    derivative stays small for the compiler."""
+    d = P[PARAM.a1] * i + P[PARAM.a0]
+    alpha = (P[PARAM.b2] * i + P[PARAM.b1]) * i + P[PARAM.b0]
+    e = x - xd
+    g = P[PARAM.half_free_play]
+    rest = P[PARAM.c] * xd + alpha * z + P[PARAM.f0]
+    if g == 0.0 or e > g or e < -g:
+        ee = e - g if e > g else (e + g if e < -g else e)
+        km = P[PARAM.k_mount]
+        cm = P[PARAM.c_mount]
+        vp = (km * ee + cm * v - rest) / (d + cm)
+        f_mr = km * ee + cm * (v - vp)
+    else:
+        # inside the clearance the piston relaxes under its own force, or is
+        # held by its seal (free_play_hold = 1: a pure backlash)
+        vp = -rest / d * (1.0 - P[PARAM.free_play_hold])
+        f_mr = 0.0
+    dz = P[PARAM.delta] * vp - P[PARAM.beta] * vp * abs(z) - P[PARAM.gamma] * z * abs(vp)
+    return f_mr, dz, vp
+
+
+@njit(**_HOT)
+def body_mass_force(k, c, inv_m, xb, vb, x, v, ab):
+    """A body mass on the seat (spring ``k``, damper ``c``): ``(force on the seat, v_b')``.
+    Not inlined, like :func:`series_mount_force`."""
+    fb = k * (xb - x) + c * (vb - v)
+    return fb, -fb * inv_m - ab
+
+
 @njit(**_INLINE)
 def deriv(y, ab, u, P):
     """Right-hand side at state ``y`` (the integrated slots of :data:`STATE`, ``x`` ... ``v_body2``),
@@ -265,26 +300,7 @@ def deriv(y, ab, u, P):
     x, v, z, i, xd, xb1, vb1, xb2, vb2 = y
     di = (P[PARAM.k_mr] * u - i) * P[PARAM.inv_t_mr]              # eq. (5)
     if P[PARAM.series_mount] > 0.0:
-        # damper behind a mount spring k_m (|| c_m) with clearance +-gap;
-        # the piston is massless, so its velocity follows from force balance
-        d = P[PARAM.a1] * i + P[PARAM.a0]
-        alpha = (P[PARAM.b2] * i + P[PARAM.b1]) * i + P[PARAM.b0]
-        e = x - xd
-        g = P[PARAM.half_free_play]
-        rest = P[PARAM.c] * xd + alpha * z + P[PARAM.f0]
-        if g == 0.0 or e > g or e < -g:
-            ee = e - g if e > g else (e + g if e < -g else e)
-            km = P[PARAM.k_mount]
-            cm = P[PARAM.c_mount]
-            vp = (km * ee + cm * v - rest) / (d + cm)
-            f_mr = km * ee + cm * (v - vp)
-        else:
-            # inside the clearance the piston relaxes under its own force, or is
-            # held by its seal (free_play_hold = 1: a pure backlash)
-            vp = -rest / d * (1.0 - P[PARAM.free_play_hold])
-            f_mr = 0.0
-        dxd = vp
-        dz = P[PARAM.delta] * vp - P[PARAM.beta] * vp * abs(z) - P[PARAM.gamma] * z * abs(vp)
+        f_mr, dz, dxd = series_mount_force(x, v, z, i, xd, P)
     else:
         f_mr, dz = damper_force(x, v, z, i, P)                    # eqs. (2)-(4)
         dxd = 0.0
@@ -301,13 +317,11 @@ def deriv(y, ab, u, P):
     dvb1 = 0.0
     dvb2 = 0.0
     if P[PARAM.inv_m_body1] > 0.0:
-        fb = P[PARAM.k_body1] * (xb1 - x) + P[PARAM.c_body1] * (vb1 - v)
+        fb, dvb1 = body_mass_force(P[PARAM.k_body1], P[PARAM.c_body1], P[PARAM.inv_m_body1], xb1, vb1, x, v, ab)
         f += fb
-        dvb1 = -fb * P[PARAM.inv_m_body1] - ab
     if P[PARAM.inv_m_body2] > 0.0:
-        fb = P[PARAM.k_body2] * (xb2 - x) + P[PARAM.c_body2] * (vb2 - v)
+        fb, dvb2 = body_mass_force(P[PARAM.k_body2], P[PARAM.c_body2], P[PARAM.inv_m_body2], xb2, vb2, x, v, ab)
         f += fb
-        dvb2 = -fb * P[PARAM.inv_m_body2] - ab
     a_seat = f * P[PARAM.inv_m_seat]                              # eq. (1)
     return (v, a_seat - ab, dz, di, dxd, vb1, dvb1, vb2, dvb2), a_seat, f_mr
 
@@ -397,6 +411,12 @@ def _boundary(y, P, stop):
     return abs(y[0] - y[4]) - P[PARAM.half_free_play]
 
 
+#: :func:`rk4_step` compiled on its own, for the split sub-steps: called there
+#: (a contact crossing is rare), so that :func:`_split_step` does not inline two
+#: copies of four derivatives.
+rk4_step_apart = njit(**_HOT)(rk4_step.py_func)
+
+
 @njit(**_HOT)
 def _split_step(y, k1, y_end, ta, da, u, h, P, stop):
     """The RK4 sub-step from ``y`` (derivative ``k1``) that ended at ``y_end`` on the
@@ -405,8 +425,8 @@ def _split_step(y, k1, y_end, ta, da, u, h, P, stop):
     g0 = _boundary(y, P, stop)
     g1 = _boundary(y_end, P, stop)
     th = min(1.0, max(0.0, g0 / (g0 - g1))) if g0 != g1 else 0.5
-    ym, km, _, _ = rk4_step(y, k1, ta + 0.5 * th * da, ta + th * da, u, th * h, P)
-    return rk4_step(ym, km, ta + 0.5 * (1.0 + th) * da, ta + da, u, (1.0 - th) * h, P)
+    ym, km, _, _ = rk4_step_apart(y, k1, ta + 0.5 * th * da, ta + th * da, u, th * h, P)
+    return rk4_step_apart(ym, km, ta + 0.5 * (1.0 + th) * da, ta + da, u, (1.0 - th) * h, P)
 
 
 @njit(**_INLINE)
