@@ -24,7 +24,7 @@ from .params import PlantParams
 from .plant import kernel as K
 from .registration import CONTROL_HZ, EPISODE_S
 from .sensors import F_HP_DEFAULT, OBS, OBS_LIMITS, OBS_NAMES
-from .simulate import (INTERNAL_HZ, RECORD, WORKSPACE, EpisodeStatistics, compiled_for, env_reset, env_step,
+from .simulate import (INTERNAL_HZ, RECORD, WORKSPACE, EpisodeStatistics, compiled_for, env_reset,
                        env_step_record, episode_statistics, workspace_views)
 
 __all__ = ["SeatSuspensionEnv", "EnvSettings", "Episode", "EpisodeStatistics", "RESET_OPTIONS"]
@@ -180,7 +180,7 @@ class SeatSuspensionEnv(gym.Env):
         self.load_kg = settings.load_range[0]
         self.rms_ms2 = settings.rms_range[0]
         self._steps_left = -1  # never reset
-        self._env_step = env_step
+        self._env_step = env_step_record
         self._rec = np.zeros((0, RECORD.size))
 
     # ------------------------------------------------------------------ episode
@@ -209,7 +209,7 @@ class SeatSuspensionEnv(gym.Env):
             raise InputError(f"reset: {exc}") from None
         self._rec = np.zeros((self._a_base.size, RECORD.size)) if self.record else np.zeros((0, RECORD.size))
         env_reset(self._W, self._a_base, self._out, self._rec)
-        self._env_step = compiled_for(env_step, self._W, self._a_base, self._out, 0.0)
+        self._env_step = compiled_for(env_step_record, self._W, self._a_base, self._out, 0.0, self._rec)
         self._wd_scale = self._W[WORKSPACE.wd_scale] = self.settings.wd_scale_for(self._a_base)
         self._wd_rms_base = None
         self._steps_left = (self._a_base.size - 1) // self.settings.samples_per_step
@@ -231,11 +231,7 @@ class SeatSuspensionEnv(gym.Env):
         if self._steps_left <= 0:
             when = "before the first reset()" if self._steps_left < 0 else "after the episode ended; call reset()"
             raise RuntimeError(f"SeatSuspension-v0.step called {when}")
-        if self.record:
-            reward, r_wd, r_stop, u_applied, contact, s_tx = env_step_record(self._W, self._a_base, self._out, u,
-                                                                             self._rec)
-        else:
-            reward, r_wd, r_stop, u_applied, contact, s_tx = self._env_step(self._W, self._a_base, self._out, u)
+        reward, r_wd, r_stop, u_applied, contact, s_tx = self._env_step(self._W, self._a_base, self._out, u, self._rec)
         if not self._jit_reward:
             reward, r_wd, r_stop = self.settings.reward(self._stats.tolist(), self._wd_scale)
         self._steps_left -= 1

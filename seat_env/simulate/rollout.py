@@ -49,7 +49,7 @@ def rollout(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, rec):
     tail (zeroed at the start)."""
     N = a_base.shape[0]
     obs, stats, law_state = loop_start(S, E, P, a_base[0], L)
-    k1, a_seat, f_mr = start(S, P, a_base[0], 0.0)
+    k1, a_seat, f_mr = start(S, K.p_tuple(P), a_base[0], 0.0)
     K.record_sample(S, load_y(S), a_seat, f_mr, rec, 0)
     k = 0
     u = 0.0

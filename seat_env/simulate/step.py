@@ -79,7 +79,7 @@ def reset_observer(S, E, P, a_base0, obs):
     E[:] = 0.0
     E[LOOP_STATE.u_prev] = clip_u(0.0, P)
     E[LOOP_STATE.v_abs_inertial] = S[STATE.v] + S[STATE.v_base]
-    _, a_seat, _ = start(S, P, a_base0, 0.0)
+    _, a_seat, _ = start(S, K.p_tuple(P), a_base0, 0.0)
     E[LOOP_STATE.a_seat] = a_seat
     observe(S, E, a_base0, obs)
 

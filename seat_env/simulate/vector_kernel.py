@@ -11,6 +11,7 @@ from numba import njit, prange
 
 from ..layout import Layout
 from .intrinsics import borrowed, fetch_add
+from .step import RECORD
 from .workspace import env_step_record
 
 #: Rows of the batched step's results (one column per sub-env).
@@ -39,15 +40,15 @@ _INLINE = dict(cache=True, inline="always")
 
 
 @njit(**_INLINE)
-def _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b):
-    """Sub-env ``b`` of :func:`vector_step`."""
+def _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b, no_record):
+    """Sub-env ``b`` of :func:`vector_step` (``no_record``: an empty record, see :func:`env_step`)."""
     if pending[b]:
         for q in range(VECTOR_RESULT.size):
             res[q, b] = 0.0
         for q in range(VECTOR_FLAG.size):
             flags[q, b] = False
         return
-    r, r_wd, r_stop, u_applied, contact, s_tx = env_step_record(W[b], a_base[b], out[b], u[b], None)
+    r, r_wd, r_stop, u_applied, contact, s_tx = env_step_record(W[b], a_base[b], out[b], u[b], no_record)
     res[VECTOR_RESULT.reward, b], res[VECTOR_RESULT.reward_wd, b], res[VECTOR_RESULT.reward_stop, b] = \
         r, r_wd, r_stop
     res[VECTOR_RESULT.u_applied, b], res[VECTOR_RESULT.s_tx_mm, b] = u_applied, s_tx
@@ -106,6 +107,7 @@ def vector_step(W, a_base, out, u, pending, steps_left, next_step, res, flags, t
     if bad >= 0:
         return bad, 0
     W, a_base, out = borrowed(W), borrowed(a_base), borrowed(out)
+    no_record = borrowed(np.empty((0, RECORD.size)))  # empty: its memory is never read
     N = W.shape[0]
     T = max(1, min(taken.shape[0] // 8, N))
     block = (N + T - 1) // T
@@ -120,7 +122,7 @@ def vector_step(W, a_base, out, u, pending, steps_left, next_step, res, flags, t
                 if b0 >= hi:
                     break
                 for b in range(b0, min(hi, b0 + STEAL_CHUNK)):
-                    _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b)
+                    _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b, no_record)
     return -1, _ends(flags)
 
 
@@ -133,6 +135,7 @@ def vector_step_serial(W, a_base, out, u, pending, steps_left, next_step, res, f
         return bad, 0
     W, a_base, out, u, pending = borrowed(W), borrowed(a_base), borrowed(out), borrowed(u), borrowed(pending)
     steps_left, res, flags = borrowed(steps_left), borrowed(res), borrowed(flags)
+    no_record = borrowed(np.empty((0, RECORD.size)))
     for b in range(W.shape[0]):
-        _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b)
+        _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b, no_record)
     return -1, _ends(flags)

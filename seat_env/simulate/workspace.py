@@ -147,8 +147,8 @@ def _keep_books(W, k0, n, stats):
 def env_step_record(W, a_base, out, u, rec):
     """One env step on workspace ``W``: hold ``u`` over the next
     ``samples_per_step`` samples, advance the sample index, write the clipped
-    observation to ``out`` (float32) and, if ``rec`` is an array with rows (not
-    None), the trajectory of the step's samples. Returns the default reward's
+    observation to ``out`` (float32) and, if ``rec`` has rows (``RECORD.size``
+    columns; none: no record), the trajectory of the step's samples. Returns the default reward's
     terms and the step's books: ``(r, r_wd, r_stop, u_applied, stop_contact,
     s_tx_mm)``, s_tx over the episode so far."""
     W, a_base, out = borrowed(W), borrowed(a_base), borrowed(out)
@@ -167,8 +167,9 @@ def env_step_record(W, a_base, out, u, rec):
 
 @njit(**_HOT)
 def env_step(W, a_base, out, u):
-    """:func:`env_step_record` without a trajectory."""
-    return env_step_record(W, a_base, out, u, None)
+    """:func:`env_step_record` without a trajectory. An empty record, not None:
+    one compiled step serves both."""
+    return env_step_record(W, a_base, out, u, borrowed(np.empty((0, RECORD.size))))
 
 
 @njit(**_HOT)
@@ -186,6 +187,6 @@ def env_reset(W, a_base, out, rec):
     reset_observer(S, E, P, a_base[0], obs)
     _export_obs(obs, hi, out)
     if rec.shape[0] > 0:
-        k1, a_seat, f_mr = start(S, P, a_base[0], 0.0)
+        k1, a_seat, f_mr = start(S, K.p_tuple(P), a_base[0], 0.0)
         K.record_sample(S, load_y(S), a_seat, f_mr, rec, 0)
         rec[0, RECORD.u] = 0.0
