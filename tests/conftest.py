@@ -107,3 +107,58 @@ def run_main(capsys, *args: str) -> subprocess.CompletedProcess:
         code = exc.code if isinstance(exc.code, int) else 0 if exc.code is None else 2
     out, err = capsys.readouterr()
     return subprocess.CompletedProcess(["seat-env", *args], code, out, err)
+
+
+# ----------------------------------------------------------------------------- compiling once
+def _warm_env_step():
+    from seat_env.env import SeatSuspensionEnv
+
+    env = SeatSuspensionEnv(episode_s=1.0)
+    env.reset(seed=0)
+    env.step(np.array([1.0], dtype=np.float32))
+
+
+def _warm_rollout():
+    from seat_env.agents.skyhook import SkyHookAgent
+    from seat_env.excitation import white_noise
+    from seat_env.presets import load_params
+    from seat_env.simulate import Setup, rollout_criteria
+
+    p = load_params("paper")
+    a = white_noise(1.4, 1.0, 1000.0, seed=1).a_base
+    rollout_criteria(p, [70.0], [a], [SkyHookAgent.from_params(p).controller], Setup(fs=1000.0, control_hz=100.0))
+
+
+def _warm_integrate():
+    from seat_env.presets import load_params
+    from seat_env.simulate.replay import replay_arrays
+
+    replay_arrays(load_params("paper"), 70.0, np.zeros(10), np.zeros(10), 1000.0)
+
+
+#: The kernels that tests on every worker compile, each the longest compile of its kind.
+WARM_UPS = (_warm_env_step, _warm_rollout, _warm_integrate)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_once(request, tmp_path_factory):
+    """Under xdist, over a whole run: each worker compiles the large kernels that the
+    other is not compiling at the moment (a lock each), and loads the others from
+    numba's cache once they are there, so that no kernel is compiled twice at the same
+    time. Without xdist, or for a few tests, nothing is done here."""
+    if not os.environ.get("PYTEST_XDIST_WORKER", "").startswith("gw") or len(request.session.items) < 100:
+        return
+    import fcntl
+
+    shared = tmp_path_factory.getbasetemp().parent  # the run's folder, shared by its workers
+    pending = list(WARM_UPS)
+    while pending:
+        for i, warm in enumerate(pending):
+            with open(shared / f"compile-{warm.__name__}.lock", "w") as lock:
+                try:  # the first pending kernel that nobody compiles now, else wait for the first
+                    fcntl.flock(lock, fcntl.LOCK_EX | (fcntl.LOCK_NB if i < len(pending) - 1 else 0))
+                except BlockingIOError:
+                    continue
+                warm()
+            del pending[i]
+            break
