@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -126,15 +127,13 @@ class ChannelChain:
     # -- frequency domain -----------------------------------------------------
     def filter_sos(self, fs: float) -> list[np.ndarray]:
         """Second-order sections of the high-pass and the low-pass at rate ``fs`` (in order)."""
-        from scipy.signal import butter
-
         out = []
         if self.highpass_hz is not None:
             _check_corner("highpass_hz", self.highpass_hz, fs)
-            out.append(butter(1, self.highpass_hz, btype="highpass", fs=fs, output="sos"))
+            out.append(_butter_sos(1, self.highpass_hz, "highpass", float(fs)).copy())
         if self.lowpass_hz is not None:
             _check_corner("lowpass_hz", self.lowpass_hz, fs)
-            out.append(butter(self.lowpass_order, self.lowpass_hz, btype="lowpass", fs=fs, output="sos"))
+            out.append(_butter_sos(self.lowpass_order, self.lowpass_hz, "lowpass", float(fs)).copy())
         return out
 
     def filter_response(self, f: np.ndarray, fs: float) -> np.ndarray:
@@ -220,6 +219,15 @@ def dynamics_response(f: np.ndarray, fs: float, *chains: ChannelChain) -> np.nda
     for c in chains:
         H = H * c.response(f, fs)
     return H
+
+
+@lru_cache(maxsize=256)
+def _butter_sos(order: int, fc: float, btype: str, fs: float) -> np.ndarray:
+    """``scipy.signal.butter`` as second-order sections, designed once per corner and rate (a
+    fit filters through the same few chains many times)."""
+    from scipy.signal import butter
+
+    return butter(order, fc, btype=btype, fs=fs, output="sos")
 
 
 def _warped(f, fs: float):
