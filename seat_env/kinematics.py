@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -226,10 +227,26 @@ class Spectra:
     def n_segments(self) -> int:
         return int(self.B.shape[0])
 
+    @cached_property
+    def band_spans(self) -> tuple[np.ndarray, dict]:
+        """The bins of all non-empty bands side by side, and each such band's span
+        ``(start, stop)`` in them by band index (for per-band sums over contiguous slices)."""
+        spans, at = {}, 0
+        for j, b in enumerate(self.bands):
+            if b.size:
+                spans[j] = (at, at + b.size)
+                at += b.size
+        kept = [b for b in self.bands if b.size]
+        return (np.concatenate(kept) if kept else np.zeros(0, dtype=int)), spans
+
 
 def spectra(a_seat: np.ndarray, a_base: np.ndarray, x_rel: np.ndarray, fs: float,
-            chain: SensorChain = IDEAL, xdd: np.ndarray | None = None) -> Spectra:
-    """The segment spectra :func:`compare` needs (``xdd``: ``x_rel''`` if already taken)."""
+            chain: SensorChain = IDEAL, xdd: np.ndarray | None = None, ideal: Spectra | None = None) -> Spectra:
+    """The segment spectra :func:`compare` needs (``xdd``: ``x_rel''`` if already taken;
+    ``ideal``: the same record's spectra through the ideal chain, whose base spectra, bands
+    and weights are reused, and each term whose two chains are ideal)."""
+    if ideal is not None:
+        return _through(ideal, a_seat, a_base, xdd if xdd is not None else second_derivative(x_rel, fs), chain)
     from scipy.signal import get_window
 
     a_base = np.asarray(a_base, dtype=float)
@@ -248,6 +265,32 @@ def spectra(a_seat: np.ndarray, a_base: np.ndarray, x_rel: np.ndarray, fs: float
     excited = sbb >= EXCITED_FRACTION * max(ref, _EPS)
     bands = [np.nonzero((f >= lo) & (f < hi) & excited)[0] for lo, hi in EDGES]
     return Spectra(float(fs), f, B, T_s, T_b, T_x, bands, *difference_weights(f, fs))
+
+
+def _through(ideal: Spectra, a_seat: np.ndarray, a_base: np.ndarray, xdd: np.ndarray, chain: SensorChain) -> Spectra:
+    """:func:`spectra` through ``chain`` from the record's ideal spectra: the recorded base,
+    the bins and the bands do not depend on the chain, nor does a term whose two chains are
+    ideal (the same segments of the same signal)."""
+    from dataclasses import replace
+
+    fs = ideal.fs
+    nper, starts = segment_plan(np.asarray(a_base).size, fs)
+    window = _hann(nper)
+    nf = ideal.f.size
+    s, b, x = chain.a_seat, chain.a_base, chain.x_rel
+
+    def term(v, kept, c1, c2):
+        if c1.is_ideal and c2.is_ideal:
+            return kept
+        return segment_fft(apply_dynamics(v, fs, c1, c2), starts, nper, window, nf)
+    return replace(ideal, T_s=term(a_seat, ideal.T_s, b, x), T_b=term(a_base, ideal.T_b, s, x),
+                   T_x=term(xdd, ideal.T_x, s, b))
+
+
+def _hann(nper: int) -> np.ndarray:
+    from scipy.signal import get_window
+
+    return get_window("hann", nper)
 
 
 def compare(sp: Spectra, responses: tuple | None = None, weights: np.ndarray | None = None) -> IdentityCheck:

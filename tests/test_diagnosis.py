@@ -56,6 +56,56 @@ def test_spectra_match_metrics_transmissibility(params):
     np.testing.assert_allclose(rd.Tm, T[:rd.f.size], rtol=1e-9)
 
 
+def test_stroke_lowpass_is_scipys_sosfiltfilt(params):
+    """The criteria's stroke low-pass (designed once per rate) is ``scipy.signal.sosfiltfilt``
+    bit for bit, on a contiguous record and on a column of a trajectory."""
+    from scipy.signal import butter, sosfiltfilt
+
+    from seat_env.diagnosis import criteria
+
+    for fs in (500.0, 1000.0, 40.0):
+        run = _run(params, dur=14.0, fs=fs) if fs >= 500 else None
+        x = run.x_rel if run is not None else np.random.default_rng(0).normal(size=560)
+        rd = gap.prepare_arrays("r", fs, 55.0, "skyhook", x * 0 + 0.1, x * 0, x * 0 + 0.2, x)
+        rec = np.column_stack([x * 0, x])
+        _, xmax, xmin = criteria.model_blocks(rd.crit, rec[:, 0], rec[:, 1])
+        ref = sosfiltfilt(butter(4, min(criteria.LP_HZ, 0.4 * fs), fs=fs, output="sos"), x)[rd.crit.n0:]
+        edges = rd.crit.edges
+        assert np.array_equal(xmax, [ref[a:b].max() for a, b in zip(edges[:-1], edges[1:])])
+        assert np.array_equal(xmin, [ref[a:b].min() for a, b in zip(edges[:-1], edges[1:])])
+
+
+def test_chain_spectra_reuse_the_ideal_ones_exactly(params):
+    """Spectra through a chain taken from the record's ideal spectra (what the chain fit does)
+    are those computed from scratch, bit for bit; so is the frequency-domain band ratio."""
+    from seat_env import kinematics as kin
+    from seat_env.diagnosis import chain_fit as cf
+    from seat_env.sensor_chain import IDEAL, ChannelChain, SensorChain
+
+    run = _run(params, dur=24.0, fs=500.0)
+    cr = cf.prepare("r", run.a_seat, run.a_base, run.x_rel, run.fs)
+    for chain in (IDEAL, SensorChain(a_seat=ChannelChain(skew_s=0.004)),
+                  SensorChain(a_base=ChannelChain(lowpass_hz=40.0, lowpass_order=3)),
+                  SensorChain(a_seat=ChannelChain(highpass_hz=0.5), x_rel=ChannelChain(gain=1.1))):
+        a = kin.spectra(cr.a_seat, cr.a_base, cr.x_rel, cr.fs, chain)
+        b = kin.spectra(cr.a_seat, cr.a_base, cr.x_rel, cr.fs, chain, cr.xdd, ideal=cr.ideal)
+        for k in ("f", "B", "T_s", "T_b", "T_x", "w_seat", "w_base", "w_unsure"):
+            assert np.array_equal(getattr(a, k), getattr(b, k)), k
+        assert all(np.array_equal(p, q) for p, q in zip(a.bands, b.bands))
+        # the band ratio of the screening, against the band-by-band sums it stands for
+        rs, rb, rx = cf.responses(cr.ideal.f, cr.fs, chain)
+        Bc = np.conj(cr.ideal.B)
+        cs = rs * ((Bc * cr.ideal.T_s).sum(0) * cr.ideal.w_seat)
+        cb = rb * ((Bc * cr.ideal.T_b).sum(0) * cr.ideal.w_base)
+        cx = rx * (Bc * cr.ideal.T_x).sum(0)
+        want = np.full(len(cr.ideal.bands), np.nan + 0j)
+        for j, band in enumerate(cr.ideal.bands):
+            if band.size:
+                k = cs[band].sum() / (cb[band].sum() + cx[band].sum())
+                want[j] = np.log(max(abs(k), 1e-300)) + 1j * np.angle(k)
+        assert np.array_equal(cr.z(chain, exact=False), want, equal_nan=True)
+
+
 def test_bands_are_the_third_octaves_0p5_to_10_hz():
     assert gap.NB == 14
     np.testing.assert_allclose(gap.CENTRES, 10 ** (np.arange(-3, 11) / 10))

@@ -173,6 +173,8 @@ class ChainRun:
     ideal: kin.Spectra
     sd: np.ndarray                 # per band SD of z, held during a fit
     cache: dict = field(default_factory=dict, repr=False)
+    #: the ideal spectra's unweighted cross-spectra (the frequency-domain screening's start)
+    ideal_cross: dict = field(default_factory=dict, repr=False)
 
     def spectra(self, chain: SensorChain) -> kin.Spectra:
         """Exact spectra through ``chain`` (a few kept)."""
@@ -181,7 +183,8 @@ class ChainRun:
         if chain not in self.cache:
             if len(self.cache) >= 16:
                 self.cache.pop(next(iter(self.cache)))
-            self.cache[chain] = kin.spectra(self.a_seat, self.a_base, self.x_rel, self.fs, chain, self.xdd)
+            self.cache[chain] = kin.spectra(self.a_seat, self.a_base, self.x_rel, self.fs, chain, self.xdd,
+                                            ideal=self.ideal)
         return self.cache[chain]
 
     def check(self, chain: SensorChain) -> kin.IdentityCheck:
@@ -194,7 +197,12 @@ class ChainRun:
             c = _cross(self.spectra(chain), weights)
             return _band_log_ratio(self.ideal, *c)
         rs, rb, rx = responses(self.ideal.f, self.fs, chain)
-        cs, cb, cx = _cross(self.ideal, weights)
+        if weights is None:
+            if "cross" not in self.ideal_cross:
+                self.ideal_cross["cross"] = _cross(self.ideal)
+            cs, cb, cx = self.ideal_cross["cross"]
+        else:
+            cs, cb, cx = _cross(self.ideal, weights)
         return _band_log_ratio(self.ideal, rs * cs, rb * cb, rx * cx)
 
 
@@ -207,11 +215,17 @@ def _cross(sp: kin.Spectra, weights: np.ndarray | None = None) -> tuple:
 
 
 def _band_log_ratio(sp: kin.Spectra, cs: np.ndarray, cb: np.ndarray, cx: np.ndarray) -> np.ndarray:
+    """Per band ``ln K = ln (sum cs / (sum cb + sum cx))`` over its bins (NaN: no bin)."""
+    idx, spans = sp.band_spans
     z = np.full(len(sp.bands), np.nan + 0j)
-    for j, b in enumerate(sp.bands):
-        if b.size:
-            k = cs[b].sum() / (cb[b].sum() + cx[b].sum())
-            z[j] = np.log(max(abs(k), 1e-300)) + 1j * np.angle(k)
+    if not spans:
+        return z
+    gs, gb, gx = cs[idx], cb[idx], cx[idx]
+    # each sum over a contiguous 1-D slice: the same (pairwise) summation as ``cs[b].sum()``
+    sums = np.array([(gs[a:e].sum(), gb[a:e].sum(), gx[a:e].sum()) for a, e in spans.values()])
+    k = sums[:, 0] / (sums[:, 1] + sums[:, 2])
+    # |k| by hypot: what ``abs`` of a complex scalar computes
+    z[list(spans)] = np.log(np.maximum(np.hypot(k.real, k.imag), 1e-300)) + 1j * np.angle(k)
     return z
 
 
