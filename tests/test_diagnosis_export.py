@@ -1,4 +1,8 @@
-"""``diagnose --export-plant``: the corrected plant round-trips, and every command takes it."""
+"""``diagnose --export-plant``: the corrected plant round-trips, and every command takes it.
+
+The commands run in this process (``seat_env.cli.main``, :func:`conftest.run_main`: the same
+exit code and output as the console script); the console script's own process behaviour is
+tested in tests/test_cli.py."""
 
 from __future__ import annotations
 
@@ -7,7 +11,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import run_cli
+from conftest import run_main
 from seat_env.diagnosis import fit, gap, run_diagnosis
 from seat_env.excitation import white_noise
 from seat_env.params import NOMINAL_KEYS
@@ -58,21 +62,21 @@ def test_export_round_trips(exported):
     assert json.loads((root / "d.json").read_text())["verdict"]["plant_file"] == str(out)
 
 
-def test_every_command_takes_the_exported_plant(exported, tmp_path):
+def test_every_command_takes_the_exported_plant(exported, tmp_path, capsys):
     root, out, _ = exported
     p = str(out)
-    r = run_cli("simulate", "--plant", p, "--load", "70", "--controller", "skyhook", "--rms", "1.0",
+    r = run_main(capsys, "simulate", "--plant", p, "--load", "70", "--controller", "skyhook", "--rms", "1.0",
                 "--duration", "10", "--seed", "1", "--out", str(tmp_path / "sim"), "--name", "s")
     assert r.returncode == 0, r.stderr
-    r = run_cli("replay", str(tmp_path / "sim" / "s.csv"), "--plant", p, "--out", str(tmp_path / "rep"))
+    r = run_main(capsys, "replay", str(tmp_path / "sim" / "s.csv"), "--plant", p, "--out", str(tmp_path / "rep"))
     assert r.returncode == 0, r.stderr
-    r = run_cli("evaluate", "--agent", "skyhook", "--plant", p, "--load", "70", "--rms", "1.0",
+    r = run_main(capsys, "evaluate", "--agent", "skyhook", "--plant", p, "--load", "70", "--rms", "1.0",
                 "--duration", "5", "--seed", "1")
     assert r.returncode == 0, r.stderr
-    r = run_cli("benchmark", "paper", "--plant", p, "--seeds", "101", "--duration", "10",
+    r = run_main(capsys, "benchmark", "paper", "--plant", p, "--seeds", "101", "--duration", "10",
                 "--json", str(tmp_path / "b.json"))
     assert r.returncode == 0, r.stderr
-    r = run_cli("diagnose", str(root / "fit"), "--plant", p, "--holdout", str(root / "hold"), "--effects",
+    r = run_main(capsys, "diagnose", str(root / "fit"), "--plant", p, "--holdout", str(root / "hold"), "--effects",
                 "control_delay", "--calibrations", "none", "--quick", "--max-components", "1", "--no-progress")
     assert r.returncode == 0, r.stderr
     import gymnasium as gym
@@ -83,10 +87,10 @@ def test_every_command_takes_the_exported_plant(exported, tmp_path):
     assert env.unwrapped.params == load_params(out)
 
 
-def test_train_takes_the_exported_plant(exported, tmp_path):
+def test_train_takes_the_exported_plant(exported, tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
     _, out, _ = exported
-    r = run_cli("train", "--algo", "ppo", "--plant", str(out), "--total-timesteps", "256", "--n-envs", "2",
+    r = run_main(capsys, "train", "--algo", "ppo", "--plant", str(out), "--total-timesteps", "256", "--n-envs", "2",
                 "--seed", "1", "--logdir", str(tmp_path / "run"), "--no-progress",
                 "--set", "hyper.n_steps=64", "--set", "hyper.batch_size=64")
     assert r.returncode == 0, r.stderr

@@ -143,7 +143,12 @@ def check_fault(comp: dict, fault: dict, info: str) -> None:
         assert abs(_delay_ms(p) - _delay_ms(fault)) < max(0.5, 0.1 * _delay_ms(fault)), info
 
 
-@pytest.mark.parametrize("case", ["seat_ac", "base_lowpass", "x_gain", "seat_skew"])
+#: ``base_lowpass`` runs in ``make test-slow`` only: its channel, term and checks are those of
+#: :func:`test_sensor_fault_and_a_control_delay` (a low-pass on the base, fitted, judged, inverted
+#: for the plant's input), and the verdict it asserts beside them (complete, nothing for the plant)
+#: is the other three cases'.
+@pytest.mark.parametrize("case", ["seat_ac", pytest.param("base_lowpass", marks=pytest.mark.slow), "x_gain",
+                                  "seat_skew"])
 def test_names_the_faulty_channel(case, tmp_path):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import run_cli
+from conftest import run_cli, run_main
 from seat_env.errors import InputError
 from seat_env.sensor_chain import (ChannelChain, SensorChain, apply_dynamics, chain_from_mapping, fractional_delay,
                                    read_sensors, sensors_text, write_sensors)
@@ -109,9 +109,10 @@ def test_a_corner_above_the_runs_nyquist_is_refused():
         ChannelChain(lowpass_hz=300.0).apply(np.zeros(100), 500.0)
 
 
-def test_replay_through_a_sensors_file(tmp_path, paper):
+def test_replay_through_a_sensors_file(tmp_path, paper, capsys):
     """``replay --sensors`` records the model as the stand's chain would: the seat channel
-    through its gain, the base column as recorded."""
+    through its gain, the base column as recorded (in this process); a bad sensors file is
+    refused by the console script in one line with exit code 2 (a new process)."""
     from seat_env.excitation import white_noise
     from seat_env.runs import read_run, write_run
     from seat_env.simulate import Controller, simulate
@@ -120,9 +121,9 @@ def test_replay_through_a_sensors_file(tmp_path, paper):
     run.extra = {}
     write_run(run, tmp_path / "in")
     write_sensors(tmp_path / "s.yaml", SensorChain(a_seat=ChannelChain(gain=0.9)))
-    plain = run_cli("replay", str(tmp_path / "in" / "r.csv"), "--out", str(tmp_path / "a"))
-    chained = run_cli("replay", str(tmp_path / "in" / "r.csv"), "--out", str(tmp_path / "b"),
-                      "--sensors", str(tmp_path / "s.yaml"))
+    plain = run_main(capsys, "replay", str(tmp_path / "in" / "r.csv"), "--out", str(tmp_path / "a"))
+    chained = run_main(capsys, "replay", str(tmp_path / "in" / "r.csv"), "--out", str(tmp_path / "b"),
+                       "--sensors", str(tmp_path / "s.yaml"))
     assert plain.returncode == 0 and chained.returncode == 0, chained.stderr
     a, b = read_run(tmp_path / "a" / "r"), read_run(tmp_path / "b" / "r")
     np.testing.assert_allclose(b.a_seat, 0.9 * a.a_seat, rtol=1e-8, atol=1e-9)
