@@ -108,7 +108,7 @@ class ChannelChain:
     # -- what it is -----------------------------------------------------------
     @property
     def is_ideal(self) -> bool:
-        return self == ChannelChain()
+        return self == _IDEAL_CHANNEL
 
     def to_mapping(self) -> dict[str, float | int]:
         """The keys that differ from the ideal channel (the file's form)."""
@@ -195,6 +195,10 @@ class ChannelChain:
                              0.0)
         inv = inv_f * np.exp(2j * np.pi * f * self.skew_s) / self.gain
         return np.fft.irfft(np.fft.rfft(z, nfft) * inv, nfft)[:n]
+
+
+#: The ideal channel (what :attr:`ChannelChain.is_ideal` compares with).
+_IDEAL_CHANNEL = ChannelChain()
 
 
 def apply_dynamics(x: np.ndarray, fs: float, *chains: ChannelChain) -> np.ndarray:
