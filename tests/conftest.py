@@ -21,6 +21,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -113,7 +114,7 @@ def run_main(capsys, *args: str) -> subprocess.CompletedProcess:
 def _warm_env_step():
     from seat_env.env import SeatSuspensionEnv
 
-    env = SeatSuspensionEnv(episode_s=1.0)
+    env = SeatSuspensionEnv(episode_s=3.0)
     env.reset(seed=0)
     env.step(np.array([1.0], dtype=np.float32))
 
@@ -125,7 +126,7 @@ def _warm_rollout():
     from seat_env.simulate import Setup, rollout_criteria
 
     p = load_params("paper")
-    a = white_noise(1.4, 1.0, 1000.0, seed=1).a_base
+    a = white_noise(1.4, 3.0, 1000.0, seed=1).a_base
     rollout_criteria(p, [70.0], [a], [SkyHookAgent.from_params(p).controller], Setup(fs=1000.0, control_hz=100.0))
 
 
@@ -159,6 +160,9 @@ def compiled_once(request, tmp_path_factory):
                     fcntl.flock(lock, fcntl.LOCK_EX | (fcntl.LOCK_NB if i < len(pending) - 1 else 0))
                 except BlockingIOError:
                     continue
-                warm()
+                try:
+                    warm()
+                except Exception as exc:  # the tests of that kernel report it, each on its own
+                    warnings.warn(f"compiled_once: {warm.__name__} failed: {exc}", stacklevel=1)
             del pending[i]
             break
