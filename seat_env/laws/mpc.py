@@ -105,7 +105,7 @@ def _update_mass(Lp, Ls, obs):
     sample of 1 m/s^2 at the design mass. Kept within 0.5-2 times the design mass."""
     P = DO.kernel_params(Lp, M_OBS)
     y = (obs[OBS.x_rel], obs[OBS.v_rel], Ls[MS_OBS + DO.OS_Z], Ls[MS_OBS + DO.OS_I], 0.0, 0.0, 0.0, 0.0, 0.0)
-    _, a_model, _ = K.deriv(y, obs[OBS.a_base], 0.0, P)
+    _, a_model, _ = K.deriv_apart(y, obs[OBS.a_base], 0.0, P)
     a = obs[OBS.a_seat]
     lam = Lp[M_FORGET]
     Ls[MS_SUM_AA] = lam * Ls[MS_SUM_AA] + a * a
@@ -121,12 +121,12 @@ def plan_cost(y0, Pt, pred, ua, ub, n_first, H, n_sub, h, x_b, w_x, bound):
     """Cost of holding ``ua`` for ``n_first`` control steps, then ``ub``, over ``H``
     control steps; stops early (returning a value >= ``bound``) once it exceeds ``bound``."""
     y = y0
-    k1, _, _ = K.deriv(y, pred[0], ua, Pt)
+    k1, _, _ = K.deriv_apart(y, pred[0], ua, Pt)
     J = 0.0
     for c in range(H):
         u = ua if c < n_first else ub
         if c == n_first and ub != ua:
-            k1, _, _ = K.deriv(y, pred[c], u, Pt)
+            k1, _, _ = K.deriv_apart(y, pred[c], u, Pt)
         a0, a1 = pred[c], pred[c + 1]
         for j in range(n_sub):
             ta = a0 + (a1 - a0) * j / n_sub

@@ -411,6 +411,10 @@ def _boundary(y, P, stop):
     return abs(y[0] - y[4]) - P[PARAM.half_free_play]
 
 
+#: :func:`deriv` compiled on its own, for callers that need it once per plan or
+#: control step (the MPC's planner and its mass estimate), not in an RK4 step.
+deriv_apart = njit(**_HOT)(deriv.py_func)
+
 #: :func:`rk4_step` compiled on its own, for the split sub-steps: called there
 #: (a contact crossing is rare), so that :func:`_split_step` does not inline two
 #: copies of four derivatives.
@@ -430,11 +434,31 @@ def _split_step(y, k1, y_end, ta, da, u, h, P, stop):
 
 
 @njit(**_INLINE)
-def _substeps(S, P, y, k1, k, a0, a1, u_now, Ts, n_sub, delayed):
-    """``n_sub`` RK4 sub-steps over sample ``k``. A sub-step that crosses a contact
-    boundary (where the stop's damping switches on, a jump that costs fixed-step
-    RK4 its order) is split where the crossing lies, so that no RK4 stage
-    straddles the jump."""
+def advance_sample(S, P, y, k1, a0, a1, u_cmd, Ts, n_sub):
+    """Integrate one sample period (``a_base`` from ``a0`` to ``a1``, command
+    ``u_cmd`` held) from the state in ``S`` whose derivative is ``k1``, in the
+    plant's ``n_sub`` RK4 sub-steps (:func:`plant_substeps`, which the caller
+    takes once per run of samples). Returns ``(y, k1_next, a_seat, F_mr)`` at the
+    end of the sample.
+
+    A sub-step that crosses a contact boundary (where the stop's damping switches
+    on, a jump that costs fixed-step RK4 its order) is split where the crossing
+    lies, so that no RK4 stage straddles the jump. One function, not a sample step
+    around a sub-step loop: each level of inlining copies the RK4 step's code again
+    at compile time (docs/performance-notes.md)."""
+    k = int(S[STATE.samples_integrated])
+    u_now = clip_u(u_cmd, P)
+    if P[PARAM.driver_tau_s] > 0.0:
+        # the driver's first-order lag on the held command, exact per sample for a
+        # held input (the lagged value is then held), from steady state at the start
+        if k == 0:
+            S[STATE.u_lagged] = u_now
+        a = math.exp(-Ts / P[PARAM.driver_tau_s])
+        S[STATE.u_lagged] = a * S[STATE.u_lagged] + (1.0 - a) * u_now
+        u_now = S[STATE.u_lagged]
+    delayed = P[PARAM.delay_s] > 0.0
+    if delayed:
+        S[STATE.delay_line + k % (S.shape[0] - STATE.delay_line)] = u_now
     h = Ts / n_sub
     a_seat = 0.0
     f_mr = 0.0
@@ -456,33 +480,9 @@ def _substeps(S, P, y, k1, k, a0, a1, u_now, Ts, n_sub, delayed):
             stop_n = abs(yn[0]) > xs
             contact_n = gap and abs(yn[0] - yn[4]) > g
         y, k1, on_stop, in_contact = yn, k1n, stop_n, contact_n
-    return y, k1, a_seat, f_mr
-
-
-@njit(**_INLINE)
-def advance_sample(S, P, y, k1, a0, a1, u_cmd, Ts, n_sub):
-    """Integrate one sample period (``a_base`` from ``a0`` to ``a1``, command
-    ``u_cmd`` held) from the state in ``S`` whose derivative is ``k1``, in the
-    plant's ``n_sub`` RK4 sub-steps (:func:`plant_substeps`, which the caller
-    takes once per run of samples). Returns ``(y, k1_next, a_seat, F_mr)`` at the
-    end of the sample."""
-    k = int(S[STATE.samples_integrated])
-    u_now = clip_u(u_cmd, P)
-    if P[PARAM.driver_tau_s] > 0.0:
-        # the driver's first-order lag on the held command, exact per sample for a
-        # held input (the lagged value is then held), from steady state at the start
-        if k == 0:
-            S[STATE.u_lagged] = u_now
-        a = math.exp(-Ts / P[PARAM.driver_tau_s])
-        S[STATE.u_lagged] = a * S[STATE.u_lagged] + (1.0 - a) * u_now
-        u_now = S[STATE.u_lagged]
-    delayed = P[PARAM.delay_s] > 0.0
-    if delayed:
-        S[STATE.delay_line + k % (S.shape[0] - STATE.delay_line)] = u_now
-    y, k1n, a_seat, f_mr = _substeps(S, P, y, k1, k, a0, a1, u_now, Ts, n_sub, delayed)
     S[STATE.v_base] += 0.5 * (a0 + a1) * Ts
     S[STATE.samples_integrated] = k + 1
-    return y, k1n, a_seat, f_mr
+    return y, k1, a_seat, f_mr
 
 
 @njit(**_INLINE)
