@@ -2,11 +2,11 @@
 native vector env, and their TFE, stroke and stop contacts.
 
 The one evaluation behind training's periodic evaluation and a sweep's
-validation. TFE comes from the kernel's Wd statistics of the control steps after
-the start-up skip (:data:`seat_env.metrics.SKIP_S`) over the Wd-weighted RMS of
-the episode's excitation, s_tx from the episode's stroke
-(:meth:`seat_env.vector.SeatSuspensionVectorEnv.episode_statistics`): the
-benchmark's recorded single-env figures to within a sample of the skip boundary.
+validation. TFE comes from the kernel's Wd statistics of the samples after the
+start-up skip (:data:`seat_env.metrics.SKIP_S`) over the Wd-weighted RMS of the
+episode's excitation, s_tx from the episode's stroke
+(:meth:`seat_env.vector.SeatSuspensionVectorEnv.episode_statistics`): the same
+samples as the benchmark's recorded single-env figures.
 """
 
 from __future__ import annotations

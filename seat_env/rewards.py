@@ -35,6 +35,7 @@ STEP_STATS = Layout(
     ("x_min", "smallest relative displacement, m"),
     ("u_applied", "voltage applied over the step (after eq. 7), V"),
     ("sum_soft_excess2", "sum of the squared excursion beyond +-x_soft, m^2"),
+    ("last_aw2", "the squared Wd-weighted seat acceleration of the step's last sample, (m/s^2)^2"),
 )
 
 

@@ -211,7 +211,7 @@ def test_import_is_light():
 
 def test_episode_statistics_match_the_recorded_trajectory():
     """The kernel's books: s_tx exactly that of the recorded x_rel, TFE that of
-    metrics.tfe on the recording to within the sample at the skip boundary, stop
+    metrics.tfe on the recording (the same samples, summed in another order), stop
     contacts the steps whose info said so."""
     from seat_env import metrics
 
@@ -232,7 +232,7 @@ def test_episode_statistics_match_the_recorded_trajectory():
     assert np.isnan(early.tfe) and early.steps == 100   # still inside the start-up skip
     assert st.steps == steps == 800 and st.stop_contact_steps == contacts > 0
     assert st.s_tx_mm == metrics.s_tx_mm(tr["x_rel"]) == info["s_tx_mm"]
-    assert st.tfe == pytest.approx(metrics.tfe(tr["a_seat"], tr["a_base"], env.sample_hz), rel=1e-3)
+    assert st.tfe == pytest.approx(metrics.tfe(tr["a_seat"], tr["a_base"], env.sample_hz), rel=1e-12)
     assert st.tfe == st.wd_rms_seat / metrics.weighted_rms(tr["a_base"], env.sample_hz)
     env.reset(seed=5)
     assert env.episode_statistics().steps == 0 and env.episode_statistics().s_tx_mm == 0.0

@@ -48,7 +48,7 @@ def test_the_kernels_layouts():
     from seat_env.simulate import LOOP_STATE, RECORD, VECTOR_FLAG, VECTOR_RESULT, WORKSPACE
 
     assert PARAM.size == 40 and N_INTEGRATED == 9 and STATE.delay_line == 12
-    assert OBS.size == len(OBS_LIMITS) == len(OBS_NAMES) == 6 and LAW.size == 7 and STEP_STATS.size == 8
+    assert OBS.size == len(OBS_LIMITS) == len(OBS_NAMES) == 6 and LAW.size == 7 and STEP_STATS.size == 9
     assert RECORD.names == TRAJECTORY.names + ("u",) and RECORD.u == TRAJECTORY.size
     assert LOOP_STATE.k1_end - LOOP_STATE.k1 == N_INTEGRATED and LOOP_STATE.law_state == LOOP_STATE.size
     assert WORKSPACE.plant_state == WORKSPACE.size and WORKSPACE.params_end - WORKSPACE.params == PARAM.size

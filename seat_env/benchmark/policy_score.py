@@ -5,8 +5,8 @@ controllers``, :func:`seat_env.benchmark.front.policy_stats`): what the sweeps a
 
 The policy runs every load x intensity x seed in one native vector env. TFE
 comes from the kernel's Wd statistics after the 2 s skip and s_tx from the
-running stroke: the benchmark's numbers, from its recorded single-env path, to
-within a sample of the skip boundary (tested).
+running stroke: the samples of the benchmark's numbers, from its recorded
+single-env path (tested).
 """
 
 from __future__ import annotations

@@ -131,6 +131,7 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     wd = LOOP_STATE.wd_filter
     v_hp, v_raw = E[LOOP_STATE.v_abs], E[LOOP_STATE.v_abs_inertial]
     z0, z1, z2, z3, z4, z5 = E[wd], E[wd + 1], E[wd + 2], E[wd + 3], E[wd + 4], E[wd + 5]
+    aw = 0.0
     for j in range(n):
         k = k0 + j
         y, k1, a_seat, f_mr = advance_sample(S, Pt, y, k1, a_base[k], a_base[k + 1], u_cmd, Ts, n_sub)
@@ -171,4 +172,5 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     stats[STEP_STATS.x_min] = x_min
     stats[STEP_STATS.u_applied] = u_applied
     stats[STEP_STATS.sum_soft_excess2] = soft2
+    stats[STEP_STATS.last_aw2] = aw * aw
     observe(S, E, a_base[k0 + n], obs)

@@ -133,12 +133,19 @@ def _export_obs(obs, hi, out):
 
 @njit(**_INLINE)
 def _keep_books(W, k0, n, stats):
-    """The episode's books after a step from sample ``k0`` over ``n`` samples."""
+    """The episode's books after a step from sample ``k0`` over ``n`` samples (its
+    samples ``k0+1 .. k0+n``). The Wd sums count the samples from
+    ``statistics_from_sample`` on, as :func:`seat_env.metrics.weighted_rms` does on a
+    recording: the steps from there, and the last sample of the step that ends on it."""
     W[WORKSPACE.episode_x_max] = max(W[WORKSPACE.episode_x_max], stats[STEP_STATS.x_max])
     W[WORKSPACE.episode_x_min] = min(W[WORKSPACE.episode_x_min], stats[STEP_STATS.x_min])
-    if k0 >= W[WORKSPACE.statistics_from_sample]:
+    first = W[WORKSPACE.statistics_from_sample]
+    if k0 >= first:
         W[WORKSPACE.episode_sum_aw2] += stats[STEP_STATS.sum_aw2]
         W[WORKSPACE.episode_aw_samples] += n
+    elif k0 + n == first:
+        W[WORKSPACE.episode_sum_aw2] += stats[STEP_STATS.last_aw2]
+        W[WORKSPACE.episode_aw_samples] += 1
     if stats[STEP_STATS.stop_contact_samples] > 0.0:
         W[WORKSPACE.episode_contact_steps] += 1.0
 
