@@ -59,32 +59,20 @@ class CritPlan:
 
 
 @lru_cache(maxsize=16)
-def _lowpass_design(fs: float) -> tuple[np.ndarray, np.ndarray, int]:
+def _lowpass_sos(fs: float) -> np.ndarray:
     """The stroke's low-pass at rate ``fs`` (4th-order Butterworth at :data:`LP_HZ`, at most
-    0.4 fs) as second-order sections, their steady-state initial conditions and the padding
-    ``scipy.signal.sosfiltfilt`` gives them: designed once per rate, as every model
-    evaluation filters through it (callers copy the arrays)."""
-    from scipy.signal import butter, sosfilt_zi
+    0.4 fs) as second-order sections: designed once per rate, as every model evaluation
+    filters through it."""
+    from scipy.signal import butter
 
-    sos = butter(4, min(LP_HZ, 0.4 * fs), fs=fs, output="sos")
-    ntaps = 2 * sos.shape[0] + 1 - min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum()))
-    return sos, sosfilt_zi(sos), 3 * ntaps
+    return butter(4, min(LP_HZ, 0.4 * fs), fs=fs, output="sos")
 
 
 def _lowpass(x: np.ndarray, fs: float) -> np.ndarray:
-    """``x`` low-passed forward and backward: ``scipy.signal.sosfiltfilt(sos, x)`` (odd
-    extension of its default length, steady-state start) with the design taken once."""
-    from scipy.signal import sosfiltfilt, sosfilt
+    """``x`` low-passed forward and backward (``scipy.signal.sosfiltfilt``)."""
+    from scipy.signal import sosfiltfilt
 
-    x = np.asarray(x, dtype=float)
-    sos, zi, edge = _lowpass_design(float(fs))
-    sos = sos.copy()
-    if x.ndim != 1 or x.size <= edge:
-        return sosfiltfilt(sos, x)           # scipy's own checks and errors
-    ext = np.concatenate((2 * x[0:1] - x[edge:0:-1], x, 2 * x[-1:] - x[-2:-(edge + 2):-1]))
-    y, _ = sosfilt(sos, ext, zi=zi * ext[0])
-    y, _ = sosfilt(sos, y[::-1], zi=zi * y[-1])
-    return y[::-1][edge:-edge]
+    return sosfiltfilt(_lowpass_sos(float(fs)), np.asarray(x, dtype=float))
 
 
 def _blocks(v: np.ndarray, edges: np.ndarray, how) -> np.ndarray:
