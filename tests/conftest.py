@@ -88,6 +88,18 @@ def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     return subprocess.run(cmd + list(args), capture_output=True, text=True, cwd=cwd)
 
 
+def one_line_refusal(read, path: Path, needle: str) -> str:
+    """``read(path)`` refuses the file with one :class:`~seat_env.errors.InputError` line that
+    names it and says ``needle``; returns the line."""
+    from seat_env.errors import InputError
+
+    with pytest.raises(InputError) as exc:
+        read(path)
+    msg = str(exc.value)
+    assert needle in msg and str(path) in msg and "\n" not in msg, msg
+    return msg
+
+
 def sine_response(a_seat: np.ndarray, t: np.ndarray, f: float) -> complex:
     """Complex amplitude of the ``f`` Hz component (least squares on sin/cos)."""
     w = 2 * np.pi * f

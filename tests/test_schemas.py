@@ -24,7 +24,7 @@ import pytest
 from seat_env import schemas
 from seat_env.cli import main
 
-from conftest import ROOT
+from conftest import ROOT, one_line_refusal
 
 jsonschema = pytest.importorskip("jsonschema", reason="jsonschema is in the dev extra (pip install -e '.[dev]')")
 
@@ -277,15 +277,11 @@ def test_sensors_files_the_reader_refuses_break_the_schema_too(tmp_path, text, n
     """The reader's one-line refusals, and the schema refuses each file too (but a numeral's
     range and .nan, which the schema cannot see: its description says so)."""
     from seat_env.config import read_yaml
-    from seat_env.errors import InputError
     from seat_env.sensor_chain import read_sensors
 
     p = tmp_path / "bad.yaml"
     p.write_text(text)
-    with pytest.raises(InputError) as exc:
-        read_sensors(p)
-    msg = str(exc.value)
-    assert needle in msg and str(p) in msg and "\n" not in msg, msg
+    one_line_refusal(read_sensors, p, needle)
     if "1e999" not in text:
         assert errors(read_yaml(p), "sensors-file"), text
 

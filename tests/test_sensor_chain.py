@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import run_cli, run_main
+from conftest import one_line_refusal, run_cli, run_main
 from seat_env.errors import InputError
 from seat_env.sensor_chain import (ChannelChain, SensorChain, apply_dynamics, chain_from_mapping, fractional_delay,
                                    read_sensors, sensors_text, write_sensors)
@@ -98,10 +98,7 @@ def test_sensors_file_round_trips_exactly(tmp_path):
 def test_bad_sensors_files_are_refused_in_one_line(tmp_path, text, needle):
     p = tmp_path / "bad.yaml"
     p.write_text(text)
-    with pytest.raises(InputError) as exc:
-        read_sensors(p)
-    msg = str(exc.value)
-    assert needle in msg and str(p) in msg and "\n" not in msg, msg
+    one_line_refusal(read_sensors, p, needle)
 
 
 def test_a_corner_above_the_runs_nyquist_is_refused():
