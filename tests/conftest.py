@@ -149,16 +149,36 @@ def _warm_integrate():
     replay_arrays(load_params("paper"), 70.0, np.zeros(10), np.zeros(10), 1000.0)
 
 
-#: The kernels that tests on every worker compile, each the longest compile of its kind.
-WARM_UPS = (_warm_env_step, _warm_rollout, _warm_integrate)
+def _warm_front():
+    """The front's tallies of every family (also what a sweep's driver computes first)."""
+    from seat_env.benchmark.front import run_front_benchmark
+
+    run_front_benchmark(loads=[55.0], rms_values=[1.02], seeds=[32001], duration_s=2.2, progress=False)
+
+
+def _warm_adjoint():
+    from seat_env.benchmark import adjoint
+    from seat_env.presets import load_params
+
+    n, spc = 21, 10
+    M = adjoint.model_params(load_params("paper"), 90.0)
+    u, a, Y, Z = np.zeros(2), np.zeros(n), np.zeros((n, 4)), np.zeros((n, adjoint.NSTAGE))
+    adjoint.forward(u, a, spc, 1e-3, M, Y, np.zeros(n), Z)
+    adjoint.backward(u, a, spc, 1e-3, M, Y, Z, np.zeros(n), np.zeros(n), np.zeros(2))
+
+
+#: The kernels that tests on both workers (and the subprocesses they start) compile, in
+#: two chains of about equal compile time. A chain runs in order: the front shares the
+#: control laws and the plant's sub-kernels with the rollout, compiled first.
+WARM_UPS = ((_warm_rollout, _warm_front), (_warm_env_step, _warm_integrate, _warm_adjoint))
 
 
 @pytest.fixture(scope="session", autouse=True)
 def compiled_once(request, tmp_path_factory):
-    """Under xdist, over a whole run: each worker compiles the large kernels that the
-    other is not compiling at the moment (a lock each), and loads the others from
-    numba's cache once they are there, so that no kernel is compiled twice at the same
-    time. Without xdist, or for a few tests, nothing is done here."""
+    """Under xdist, over a whole run: each worker takes a chain of :data:`WARM_UPS` that
+    the other is not compiling at the moment (a lock each), and loads the other's
+    kernels from numba's cache once they are there, so that no kernel is compiled twice
+    at the same time. Without xdist, or for a few tests, nothing is done here."""
     if not os.environ.get("PYTEST_XDIST_WORKER", "").startswith("gw") or len(request.session.items) < 100:
         return
     import fcntl
@@ -166,15 +186,16 @@ def compiled_once(request, tmp_path_factory):
     shared = tmp_path_factory.getbasetemp().parent  # the run's folder, shared by its workers
     pending = list(WARM_UPS)
     while pending:
-        for i, warm in enumerate(pending):
-            with open(shared / f"compile-{warm.__name__}.lock", "w") as lock:
-                try:  # the first pending kernel that nobody compiles now, else wait for the first
+        for i, chain in enumerate(pending):
+            with open(shared / f"compile-{chain[0].__name__}.lock", "w") as lock:
+                try:  # the first pending chain that nobody compiles now, else wait for the first
                     fcntl.flock(lock, fcntl.LOCK_EX | (fcntl.LOCK_NB if i < len(pending) - 1 else 0))
                 except BlockingIOError:
                     continue
-                try:
-                    warm()
-                except Exception as exc:  # the tests of that kernel report it, each on its own
-                    warnings.warn(f"compiled_once: {warm.__name__} failed: {exc}", stacklevel=1)
+                for warm in chain:
+                    try:
+                        warm()
+                    except Exception as exc:  # the tests of that kernel report it, each on its own
+                        warnings.warn(f"compiled_once: {warm.__name__} failed: {exc}", stacklevel=1)
             del pending[i]
             break
