@@ -2,9 +2,10 @@
 validation scoring against the front benchmark, and the two fault tests (slow).
 
 Which Ray: the end-to-end sweep runs on a machine in the state that used to break
-it (a live head started by ``ray start``, a stale ``ray_current_cluster`` file,
+it (a live head started by ``ray start`` and recorded in ``ray_current_cluster``,
 ``RAY_ADDRESS`` naming a dead address) and must start its own Ray and say so;
-``--address`` joins the live head; unreachable addresses are one line and exit 2.
+``--address`` joins the live head; unreachable addresses, a stale
+``ray_current_cluster`` among them, are one line and exit 2.
 Every Ray here lives in a private temp dir and is stopped by its test."""
 
 from __future__ import annotations
@@ -260,27 +261,28 @@ def test_train_continues_from_a_saved_model_and_runs_extra_callbacks(tmp_path):
 # ----------------------------------------------------------------------------- on a local Ray
 
 @pytest.mark.xdist_group("ray")
-def test_two_trial_sweep_end_to_end(tmp_path, live_head, hermetic_environment):
-    """On a machine with a live head (1 CPU), a stale ray_current_cluster and RAY_ADDRESS
-    naming a dead address, the sweep starts its own Ray (2 CPUs) and says so first."""
+def test_two_trial_sweep_end_to_end(tmp_path, live_head):
+    """On a machine where the latest ``ray start`` is a live head (1 CPU, in the
+    ray_current_cluster of RAY_TMPDIR) and RAY_ADDRESS names a dead address, the sweep
+    starts its own Ray (2 CPUs, so not the head) and says so first."""
     out = tmp_path / "out"
-    machine = env(RAY_TMPDIR=str(stale_temp_dir(hermetic_environment / "stale")), RAY_ADDRESS=DEAD)
-    cmd = [c for c in sweep_cmd(tiny_config(tmp_path, 4096), out, "--num-cpus", "2") if c != "--quiet"]
+    machine = env(RAY_TMPDIR=str(live_head[1]), RAY_ADDRESS=DEAD)
+    cmd = [c for c in sweep_cmd(tiny_config(tmp_path, 2048, eval_every=1024), out, "--num-cpus", "2") if c != "--quiet"]
     res = subprocess.run(cmd, capture_output=True, text=True, env=machine, timeout=600)
     assert res.returncode == 0, res.stderr[-2000:]
     assert res.stdout.splitlines()[0] == f"{LOCAL_LINE}; RAY_ADDRESS={DEAD} not used (--address auto joins it)"
     progress = [x for x in res.stderr.splitlines() if x.startswith("sweep: ")]  # stderr is no terminal: lines
-    assert "\r" not in res.stderr and progress[0] == "sweep: start, 8192 step", res.stderr[-2000:]
-    assert progress[-1].startswith("sweep: done, 8192 step in ") and len(progress) <= 11
+    assert "\r" not in res.stderr and progress[0] == "sweep: start, 4096 step", res.stderr[-2000:]
+    assert progress[-1].startswith("sweep: done, 4096 step in ") and len(progress) <= 11
     record = assert_all_done_once(out, 2)
     assert "2 of 2 trials done" in res.stdout and "| shipped | 2 of 2 |" in res.stdout and " ± " in res.stdout
     for t in record["trials"]:
-        assert [h["timesteps"] for h in t["history"]] == [2048, 4096]  # reported at every evaluation
+        assert [h["timesteps"] for h in t["history"]] == [1024, 2048]  # reported at every evaluation
         assert t["attempts"] == 1 and set(t["points"]) == {"55kg_1.02", "55kg_1.91"}  # every validation point
         trial = Path(t["path"])
         assert list(trial.glob("events.out.tfevents.*"))  # Tune's TensorBoard scalars
         assert list((trial / "train-1").glob("tb_*/events.out.tfevents.*"))  # SB3's, per trial
-        assert [r["timesteps"] for r in reports(trial)] == [2048, 4096]
+        assert [r["timesteps"] for r in reports(trial)] == [1024, 2048]
     best = record["best"]
     assert best["worst_margin"] == max(t["worst_margin"] for t in record["trials"])
     front = json.loads((out / "front.json").read_text())
@@ -295,15 +297,15 @@ def test_two_trial_sweep_end_to_end(tmp_path, live_head, hermetic_environment):
 
 
 @pytest.mark.xdist_group("ray")
-def test_local_ray_beside_a_live_head_and_address_auto_joins_it(live_head):
-    """connect (the sweep's): no address starts a Ray of its own (2 CPUs) though the latest
-    ray start here is a live head; --address auto (from the head's ray_current_cluster) and
-    RAY_ADDRESS join that head (1 CPU)."""
+def test_address_auto_joins_a_live_head(live_head):
+    """connect (the sweep's): --address auto (from the head's ray_current_cluster) and
+    RAY_ADDRESS join the live head (1 CPU). That no address starts a Ray of its own
+    beside it is the end-to-end sweep's first line."""
     address, root = live_head
-    # one process: the first two connections with the head's RAY_TMPDIR; the third with
+    # one process: the first connection with the head's RAY_TMPDIR; the second with
     # RAY_ADDRESS naming the head and the suite's own RAY_TMPDIR (argv)
     code = ("import os, sys, ray\nfrom seat_env.sweep.cluster import connect\n"
-            "for a, n, environ in ((None, 2, {}), ('auto', None, {}),\n"
+            "for a, n, environ in (('auto', None, {}),\n"
             "                      ('auto', None, {'RAY_ADDRESS': sys.argv[1], 'RAY_TMPDIR': sys.argv[2]})):\n"
             "    os.environ.update(environ)\n"
             "    info = connect(a, n)\n"
@@ -312,8 +314,7 @@ def test_local_ray_beside_a_live_head_and_address_auto_joins_it(live_head):
     res = subprocess.run([sys.executable, "-c", code, address, os.environ["RAY_TMPDIR"]], capture_output=True,
                          text=True, env=env(RAY_TMPDIR=str(root)), timeout=400)
     assert res.returncode == 0, res.stderr[-2000:]
-    (local, local_gcs), (joined, joined_gcs), (named, named_gcs) = [line.split("|") for line in res.stdout.splitlines()]
-    assert local == LOCAL_LINE and local_gcs != address
+    (joined, joined_gcs), (named, named_gcs) = [line.split("|") for line in res.stdout.splitlines()]
     recorded = root / "ray" / "ray_current_cluster"
     assert joined == f"Ray: cluster at {address} (from {recorded}, read by --address auto), 1 CPU"
     assert joined_gcs == address
