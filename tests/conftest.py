@@ -21,6 +21,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 import warnings
 from pathlib import Path
 
@@ -124,11 +125,22 @@ def run_main(capsys, *args: str) -> subprocess.CompletedProcess:
 
 # ----------------------------------------------------------------------------- compiling once
 def _warm_env_step():
+    """The env step, and with it the closed-loop control step that the rollouts share."""
     from seat_env.env import SeatSuspensionEnv
 
     env = SeatSuspensionEnv(episode_s=3.0)
     env.reset(seed=0)
     env.step(np.array([1.0], dtype=np.float32))
+
+
+def _warm_laws():
+    """Every control law's dispatch (:func:`seat_env.control.law_u`, the MPC's among them)."""
+    from seat_env.control import LAW, law_start, law_u
+    from seat_env.sensors import OBS
+
+    L, obs, X = np.zeros(LAW.size), np.zeros(OBS.size), np.zeros(0)
+    law_start(L, obs, X)
+    law_u(L, obs, X)
 
 
 def _warm_rollout():
@@ -142,18 +154,18 @@ def _warm_rollout():
     rollout_criteria(p, [70.0], [a], [SkyHookAgent.from_params(p).controller], Setup(fs=1000.0, control_hz=100.0))
 
 
-def _warm_integrate():
-    from seat_env.presets import load_params
-    from seat_env.simulate.replay import replay_arrays
-
-    replay_arrays(load_params("paper"), 70.0, np.zeros(10), np.zeros(10), 1000.0)
-
-
 def _warm_front():
     """The front's tallies of every family (also what a sweep's driver computes first)."""
     from seat_env.benchmark.front import run_front_benchmark
 
     run_front_benchmark(loads=[55.0], rms_values=[1.02], seeds=[32001], duration_s=2.2, progress=False)
+
+
+def _warm_integrate():
+    from seat_env.presets import load_params
+    from seat_env.simulate.replay import replay_arrays
+
+    replay_arrays(load_params("paper"), 70.0, np.zeros(10), np.zeros(10), 1000.0)
 
 
 def _warm_adjoint():
@@ -167,35 +179,55 @@ def _warm_adjoint():
     adjoint.backward(u, a, spc, 1e-3, M, Y, Z, np.zeros(n), np.zeros(n), np.zeros(2))
 
 
-#: The kernels that tests on both workers (and the subprocesses they start) compile, in
-#: two chains of about equal compile time. A chain runs in order: the front shares the
-#: control laws and the plant's sub-kernels with the rollout, compiled first.
-WARM_UPS = ((_warm_rollout, _warm_front), (_warm_env_step, _warm_integrate, _warm_adjoint))
+#: The kernels that tests on both workers (and the subprocesses they start) compile:
+#: name -> (warm-up, the warm-ups whose kernels it calls, compiled before it), in the
+#: order a worker takes them.
+WARM_UPS = {
+    "env_step": (_warm_env_step, ()),
+    "laws": (_warm_laws, ()),
+    "rollout": (_warm_rollout, ("env_step", "laws")),
+    "front": (_warm_front, ("rollout",)),
+    "integrate": (_warm_integrate, ()),
+    "adjoint": (_warm_adjoint, ()),
+}
+
+
+def _take_warm_up(shared: Path, pending: dict) -> bool:
+    """Run the first pending warm-up whose needs are compiled and that the other worker
+    is not running (a lock each; a marker file once compiled); False if none is free."""
+    import fcntl
+
+    for name, (warm, needs) in pending.items():
+        if not all((shared / f"compiled-{n}").exists() for n in needs):
+            continue
+        with open(shared / f"compile-{name}.lock", "w") as lock:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                continue
+            done = shared / f"compiled-{name}"
+            if not done.exists():
+                try:
+                    warm()
+                except Exception as exc:  # the tests of that kernel report it, each on its own
+                    warnings.warn(f"compiled_once: {name} failed: {exc}", stacklevel=1)
+                done.touch()
+        del pending[name]
+        return True
+    return False
 
 
 @pytest.fixture(scope="session", autouse=True)
 def compiled_once(request, tmp_path_factory):
-    """Under xdist, over a whole run: each worker takes a chain of :data:`WARM_UPS` that
-    the other is not compiling at the moment (a lock each), and loads the other's
-    kernels from numba's cache once they are there, so that no kernel is compiled twice
-    at the same time. Without xdist, or for a few tests, nothing is done here."""
+    """Under xdist, over a whole run: the workers share out the :data:`WARM_UPS`, each
+    compiled by one of them, after those it needs, and load the others' kernels from
+    numba's cache, so that no kernel is compiled twice. Until every warm-up is done a
+    worker runs no test (one would compile what the other is compiling). Without xdist,
+    or for a few tests, nothing is done here."""
     if not os.environ.get("PYTEST_XDIST_WORKER", "").startswith("gw") or len(request.session.items) < 100:
         return
-    import fcntl
-
     shared = tmp_path_factory.getbasetemp().parent  # the run's folder, shared by its workers
-    pending = list(WARM_UPS)
+    pending = dict(WARM_UPS)
     while pending:
-        for i, chain in enumerate(pending):
-            with open(shared / f"compile-{chain[0].__name__}.lock", "w") as lock:
-                try:  # the first pending chain that nobody compiles now, else wait for the first
-                    fcntl.flock(lock, fcntl.LOCK_EX | (fcntl.LOCK_NB if i < len(pending) - 1 else 0))
-                except BlockingIOError:
-                    continue
-                for warm in chain:
-                    try:
-                        warm()
-                    except Exception as exc:  # the tests of that kernel report it, each on its own
-                        warnings.warn(f"compiled_once: {warm.__name__} failed: {exc}", stacklevel=1)
-            del pending[i]
-            break
+        if not _take_warm_up(shared, pending):
+            time.sleep(0.1)  # the rest are under way on the other worker

@@ -174,3 +174,9 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     stats[STEP_STATS.sum_soft_excess2] = soft2
     stats[STEP_STATS.last_aw2] = aw * aw
     observe(S, E, a_base[k0 + n], obs)
+
+
+#: :func:`control_step` compiled on its own, for the rollouts: the recorded and the
+#: tallied rollout call this one compiled step (with an empty ``rec`` for no record)
+#: instead of each inlining a copy of the plant's RK4 step (docs/performance-notes.md).
+control_step_apart = njit(**_HOT)(control_step.py_func)
