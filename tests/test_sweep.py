@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from seat_env import schemas
 from seat_env.cli import main as cli_main
 
 ray = pytest.importorskip("ray", reason="the sweep extra (Ray Tune) is not installed")
@@ -275,6 +276,7 @@ def test_two_trial_sweep_end_to_end(tmp_path, live_head):
     assert "\r" not in res.stderr and progress[0] == "sweep: start, 4096 step", res.stderr[-2000:]
     assert progress[-1].startswith("sweep: done, 4096 step in ") and len(progress) <= 11
     record = assert_all_done_once(out, 2)
+    schemas.validate(record, "sweep-results")
     assert "2 of 2 trials done" in res.stdout and "| shipped | 2 of 2 |" in res.stdout and " ± " in res.stdout
     for t in record["trials"]:
         assert [h["timesteps"] for h in t["history"]] == [1024, 2048]  # reported at every evaluation
