@@ -1,5 +1,6 @@
 """ONNX export and the deploy runtime: equal to SB3's deterministic actions, safe, fast, usable by the CLI."""
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -7,9 +8,10 @@ import sys
 import numpy as np
 import pytest
 
-pytest.importorskip("stable_baselines3")
-pytest.importorskip("onnxruntime")
-pytest.importorskip("onnxscript")
+# looked up, not imported: only the exports need onnxscript, and a worker may run none
+for _extra in ("stable_baselines3", "onnxruntime", "onnxscript"):
+    if importlib.util.find_spec(_extra) is None:
+        pytest.skip(f"{_extra} is not installed (the train and deploy extras)", allow_module_level=True)
 
 from seat_env.agents.export import episode_inputs, export_policy, sb3_volts  # noqa: E402
 from seat_env.agents.policy import PolicyAgent  # noqa: E402
