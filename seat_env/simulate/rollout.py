@@ -22,7 +22,7 @@ from ..plant.kernel import load_y, start
 from ..rewards import STEP_STATS
 from ..runs import MeasuredRun
 from ..sensors import F_HP_DEFAULT, OBS
-from .step import INTERNAL_HZ, LOOP_STATE, RECORD, control_step_apart, padded_wd_sos, reset_observer, substeps
+from .step import INTERNAL_HZ, LOOP_STATE, RECORD, control_step, padded_wd_sos, reset_observer, substeps
 
 _HOT = dict(cache=True)  # strict IEEE, as the kernel (see plant/kernel.py)
 
@@ -56,7 +56,7 @@ def rollout(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, rec):
     for k in range(0, N - 1, spc):  # k: never a literal 0 (one compiled control step)
         n = min(spc, N - 1 - k)
         u = law_u(L, obs, law_state)
-        control_step_apart(S, E, P, a_base, k, n, u, Ts, n_sub, sections, pole, np.inf, stats, obs, rec)
+        control_step(S, E, P, a_base, k, n, u, Ts, n_sub, sections, pole, np.inf, stats, obs, rec)
     rec[N - 1, RECORD.u] = u
 
 

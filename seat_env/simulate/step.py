@@ -99,13 +99,15 @@ def _sections(sos):
             (sos[12], sos[13], sos[14], sos[15], sos[16], sos[17]))
 
 
-@njit(**_INLINE)
+@njit(**_HOT)
 def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, stats, obs, rec):
     """Hold ``u_cmd`` over samples ``k0 .. k0+n`` of ``a_base``; statistics of the
     ``n`` new samples go to ``stats`` (:data:`~seat_env.rewards.STEP_STATS`), the
     observation at their end to ``obs``.
     When ``rec`` has rows, rows ``k0+1 .. k0+n`` get the trajectory and rows
-    ``k0 .. k0+n-1`` the command (held from each sample, as the data contract says).
+    ``k0 .. k0+n-1`` the command (held from each sample, as the data contract says);
+    without a record it is empty, so that the env step and both rollouts call one
+    compiled step rather than each inlining a copy (docs/performance-notes.md).
     The first RK4 stage is the derivative the last step ended with
     (``LOOP_STATE.k1``), so that control steps integrate as one continuous run: a
     replay of the commands gives the same trajectory bit for bit."""
@@ -122,7 +124,7 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     soft2 = 0.0
     x_max = -np.inf
     x_min = np.inf
-    recording = rec is not None and rec.shape[0] > 0
+    recording = rec.shape[0] > 0
     y = load_y(S)
     n_sub = K.plant_substeps(Pt, Ts, n_sub)
     s0, s1, s2 = _sections(sos)
@@ -175,8 +177,3 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     stats[STEP_STATS.last_aw2] = aw * aw
     observe(S, E, a_base[k0 + n], obs)
 
-
-#: :func:`control_step` compiled on its own, for the rollouts: the recorded and the
-#: tallied rollout call this one compiled step (with an empty ``rec`` for no record)
-#: instead of each inlining a copy of the plant's RK4 step (docs/performance-notes.md).
-control_step_apart = njit(**_HOT)(control_step.py_func)

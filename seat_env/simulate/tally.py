@@ -28,7 +28,7 @@ from ..params import PlantParams
 from ..plant import kernel as K
 from ..rewards import STEP_STATS
 from .rollout import Setup, law_rows, loop_start, pack_plant
-from .step import LOOP_STATE, RECORD, control_step_apart, padded_wd_sos, substeps
+from .step import LOOP_STATE, RECORD, control_step, padded_wd_sos, substeps
 
 #: A run's tally.
 TALLY = Layout(
@@ -74,7 +74,7 @@ def rollout_tally(S, E, P, a_base, Ts, n_sub, spc, L, sos, pole, skip, tally):
         done = 0
         while done < n:
             m = n1 if (done == 0 and 0 < n1 < n) else n - done
-            control_step_apart(S, E, P, a_base, k + done, m, u, Ts, n_sub, sos, pole, np.inf, stats, obs, no_record)
+            control_step(S, E, P, a_base, k + done, m, u, Ts, n_sub, sos, pole, np.inf, stats, obs, no_record)
             _add_step(stats, tally, k + done + 1 >= skip)
             done += m
         k += n

@@ -21,7 +21,7 @@ from ..plant.kernel import PARAM, load_y, start
 from ..rewards import STEP_STATS, wd_reward
 from ..sensors import OBS
 from .intrinsics import borrowed
-from .step import LOOP_STATE, RECORD, WD_SECTIONS, control_step_apart, reset_observer
+from .step import LOOP_STATE, RECORD, WD_SECTIONS, control_step, reset_observer
 
 #: One env's workspace: settings, the episode's books, then the step's buffers.
 WORKSPACE = Layout(
@@ -162,7 +162,7 @@ def env_step_record(W, a_base, out, u, rec):
     P, sos, E, stats, obs, hi, S = workspace_parts(W)
     k0 = int(W[WORKSPACE.sample_index])
     n = int(W[WORKSPACE.samples_per_step])
-    control_step_apart(S, E, P, a_base, k0, n, u, W[WORKSPACE.sample_period], int(W[WORKSPACE.substeps]), sos,
+    control_step(S, E, P, a_base, k0, n, u, W[WORKSPACE.sample_period], int(W[WORKSPACE.substeps]), sos,
                  W[WORKSPACE.v_abs_pole], W[WORKSPACE.x_soft], stats, obs, rec)
     W[WORKSPACE.sample_index] = k0 + n
     _export_obs(obs, hi, out)
