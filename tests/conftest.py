@@ -6,7 +6,8 @@ change a result. At import (before any test module imports numba, Ray or
 matplotlib, which read their settings then) this file removes the variables that
 steer those libraries, the thread pools, tqdm and seat-env itself
 (:data:`SCRUBBED_PREFIXES`), points Ray's temp dir (where ``ray start`` leaves
-``ray_current_cluster``), matplotlib's and the XDG config and cache folders at a
+``ray_current_cluster``), matplotlib's, Stable-Baselines3's (the ``SB3-*`` log folder a
+``learn`` without TensorBoard makes) and the XDG config and cache folders at a
 private temp dir, and gives Ray a token of the session's own (not the user's
 ``~/.ray/auth_token``); the session fixture :func:`hermetic_environment` removes the
 folder at the end (or at exit). Subprocesses the tests start inherit all of this.
@@ -31,11 +32,11 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("SEAT_ENV_SHARED", ROOT.parent / "shared"))
 
-#: Variables that change what numba, Ray/Tune, the BLAS and OpenMP pools, tqdm, Python's
+#: Variables that change what numba, Ray/Tune, SB3's logger, the BLAS and OpenMP pools, tqdm, Python's
 #: warnings and seat-env do; removed for the suite (SEAT_ENV_SHARED, where the shared data
 #: lives, stays).
 SCRUBBED_PREFIXES = ("RAY_", "TUNE_", "NUMBA_", "OMP_", "GOMP_", "KMP_", "MKL_", "OPENBLAS_", "TQDM_",
-                     "SEAT_ENV_", "MPL", "XDG_", "PYTHONWARNINGS", "COLUMNS", "LINES")
+                     "SEAT_ENV_", "SB3_", "MPL", "XDG_", "PYTHONWARNINGS", "COLUMNS", "LINES")
 KEPT = ("SEAT_ENV_SHARED",)
 
 
@@ -45,7 +46,7 @@ def _hermetic_environment() -> Path:
     for name in [k for k in os.environ if k.startswith(SCRUBBED_PREFIXES) and k not in KEPT]:
         del os.environ[name]
     root = Path(tempfile.mkdtemp(prefix="se-", dir="/tmp" if os.path.isdir("/tmp") else None))
-    for name, sub in (("RAY_TMPDIR", "r"), ("MPLCONFIGDIR", "mpl"), ("XDG_CACHE_HOME", "cache"),
+    for name, sub in (("RAY_TMPDIR", "r"), ("MPLCONFIGDIR", "mpl"), ("SB3_LOGDIR", "sb3"), ("XDG_CACHE_HOME", "cache"),
                       ("XDG_CONFIG_HOME", "config"), ("XDG_DATA_HOME", "data")):
         (root / sub).mkdir()
         os.environ[name] = str(root / sub)
