@@ -84,7 +84,7 @@ def wd_sos(fs: float) -> np.ndarray:
 
 
 def wd_filter(a, fs: float) -> np.ndarray:
-    """Wd-weighted acceleration (the filter run from rest)."""
+    """Wd-weighted acceleration (the filter run from rest, along the last axis)."""
     return signal.sosfilt(wd_sos(fs), np.asarray(a, dtype=float))
 
 

@@ -75,6 +75,26 @@ def test_stroke_lowpass_is_scipys_sosfiltfilt(params):
         assert np.array_equal(xmin, [ref[a:b].min() for a, b in zip(edges[:-1], edges[1:])])
 
 
+
+
+def test_criteria_of_many_runs_equal_each_run_alone(params):
+    """``criteria.model_errors`` (runs of one rate and length filtered as one array) gives
+    each run's ``criteria.model`` errors bit for bit, beside runs of other rates and lengths
+    and a diverged model."""
+    from seat_env.diagnosis import criteria
+
+    rng = np.random.default_rng(4)
+    runs = [_run(params, fs=fs, dur=dur) for fs, dur in ((1000.0, 20.0), (1000.0, 20.0), (500.0, 20.0),
+                                                         (1000.0, 24.0), (1000.0, 20.0))]
+    rds = [gap.prepare(r) for r in runs]
+    a = [r.a_seat * rng.uniform(0.8, 1.2) for r in runs]
+    x = [r.x_rel * rng.uniform(0.8, 1.2) for r in runs]
+    a[4] = a[4].copy()
+    a[4][100] = np.nan
+    got = criteria.model_errors([rd.crit for rd in rds], a, x)
+    for rd, ai, xi, g in zip(rds, a, x, got):
+        assert np.array_equal(g, criteria.model(rd.crit, ai, xi, with_floor=False).err_db, equal_nan=True)
+    assert np.all(np.isnan(got[4])) and np.all(np.isfinite(np.concatenate(got[:4])))
 def test_chain_spectra_reuse_the_ideal_ones_exactly(params):
     """Spectra through a chain taken from the record's ideal spectra (what the chain fit does)
     are those computed from scratch, bit for bit; so is the frequency-domain band ratio."""

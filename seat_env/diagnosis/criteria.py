@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from collections.abc import Sequence
 from functools import lru_cache
 
 import numpy as np
@@ -167,6 +168,28 @@ def model(p: CritPlan, a_seat: np.ndarray, x_rel: np.ndarray, with_floor: bool =
         sd = np.sqrt((p.k - 1) / p.k * np.sum((loo - loo.mean(0)) ** 2, axis=0))
         floor = np.sqrt((sd * math.sqrt(2.0 / math.pi)) ** 2 + p.bias_db ** 2)
     return ModelCriteria(vals, err, floor)
+
+
+def model_errors(plans: Sequence[CritPlan], a_seats: Sequence[np.ndarray],
+                 x_rels: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """``model(p, a_seat, x_rel, with_floor=False).err_db`` for every run, bit for bit: runs of
+    one sample rate and length are filtered as the rows of one array (each row through the
+    same filter loop as alone), so that a fit's evaluation filters once per group of runs."""
+    out: list[np.ndarray] = [np.full(2, np.nan)] * len(plans)
+    groups: dict[tuple[float, int], list[int]] = {}
+    for i, (a, x) in enumerate(zip(a_seats, x_rels)):
+        if np.all(np.isfinite(a)) and np.all(np.isfinite(x)):
+            groups.setdefault((plans[i].fs, len(a)), []).append(i)
+    for (fs, _), idx in groups.items():
+        ws = metrics.wd_filter(np.stack([a_seats[i] for i in idx]), fs)
+        xl = _lowpass(np.stack([x_rels[i] for i in idx]), fs)
+        for row, i in enumerate(idx):
+            p = plans[i]
+            ws2 = _blocks(ws[row, p.n0:] ** 2, p.edges, np.sum)
+            x = xl[row, p.n0:]
+            vals = _values(p, ws2, _blocks(x, p.edges, np.max), _blocks(x, p.edges, np.min), slice(None))
+            out[i] = DB * np.log(np.maximum(vals, 1e-300) / np.maximum(measured(p), 1e-300))
+    return out
 
 
 def model_blocks(p: CritPlan, a_seat: np.ndarray, x_rel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -147,17 +147,17 @@ def residual_vector(params: PlantParams, rds: Sequence[gap.RunData], criteria_we
     from ..plant import kernel as K
 
     recs = gap.replay_records([params] * len(rds), list(rds))
+    a_seats = [rec[:, K.TRAJECTORY.a_seat] for rec in recs]
+    crit_err = criteria.model_errors([rd.crit for rd in rds], a_seats, [rec[:, K.TRAJECTORY.x_rel] for rec in recs])
     parts = []
     scale = 1.0 / math.sqrt(len(rds))
-    for rd, rec in zip(rds, recs):
-        a_seat = rec[:, K.TRAJECTORY.a_seat]
+    for rd, a_seat, ce in zip(rds, a_seats, crit_err):
         if not np.all(np.isfinite(a_seat)):
             db = np.full(rd.f.size, BAD_DB)
             ce = np.full(2, BAD_DB)
         else:
             db = rd.db_error(a_seat)
             db = np.where(np.isfinite(db), db, BAD_DB)
-            ce = criteria.model(rd.crit, a_seat, rec[:, K.TRAJECTORY.x_rel], with_floor=False).err_db
             ce = np.where(np.isfinite(ce), ce, BAD_DB)
         parts.append(gap.residuals(rd, db) * scale)
         if criteria_weight > 0.0:
