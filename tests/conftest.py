@@ -232,3 +232,18 @@ def compiled_once(request, tmp_path_factory):
     while pending:
         if not _take_warm_up(shared, pending):
             time.sleep(0.1)  # the rest are under way on the other worker
+
+
+#: Module fixtures that take seconds (an ONNX export, a diagnosis): (test module, fixture).
+#: xdist builds a module fixture once in every worker that runs one of its tests, so the
+#: tests that use one of these run in one worker (an xdist group each, unless a test has its own).
+BUILT_ONCE = {("test_export", "exported"), ("test_diagnosis_export", "exported"),
+              ("test_schemas", "diagnosis_outputs"), ("test_schemas", "benchmark_diagnosis_doc")}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in (i for i in items if i.get_closest_marker("xdist_group") is None):
+        module = getattr(item.module, "__name__", "").rpartition(".")[2]
+        for fixture in item.fixturenames:
+            if (module, fixture) in BUILT_ONCE:
+                item.add_marker(pytest.mark.xdist_group(f"{module}.{fixture}"))
