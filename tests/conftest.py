@@ -16,7 +16,9 @@ folder at the end (or at exit). Subprocesses the tests start inherit all of this
 from __future__ import annotations
 
 import atexit
+import hashlib
 import os
+import re
 import secrets
 import shutil
 import subprocess
@@ -58,6 +60,40 @@ def _hermetic_environment() -> Path:
 
 
 HERMETIC_ROOT = _hermetic_environment()
+
+#: What makes a source file part of the compiled kernels: a jitted function, or a layout
+#: whose offsets the kernels read as constants.
+KERNEL_SOURCE = re.compile(rb"\bnjit\b|\bLayout\(|\bintrinsic\b")
+
+
+def kernel_sources_digest(package: Path) -> str:
+    """SHA-256 over the package's kernel sources (:data:`KERNEL_SOURCE`), paths and bytes."""
+    digest = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        text = path.read_bytes()
+        if KERNEL_SOURCE.search(text):
+            digest.update(path.relative_to(package).as_posix().encode() + b"\0" + text + b"\0")
+    return digest.hexdigest()
+
+
+def drop_stale_kernel_caches(package: Path) -> bool:
+    """numba checks a cached kernel against its own source file only, while the kernel holds
+    the code of the jitted functions it calls and the layout offsets it read, from other files.
+    When any kernel source changed since the last run (the digest in ``__pycache__``), remove
+    every cached kernel of ``package``; returns whether it did."""
+    stamp = package / "__pycache__" / "kernel-sources.sha256"
+    digest = kernel_sources_digest(package)
+    if stamp.is_file() and stamp.read_text() == digest:
+        return False
+    for cached in [*package.rglob("*.nbi"), *package.rglob("*.nbc")]:
+        cached.unlink(missing_ok=True)
+    stamp.parent.mkdir(exist_ok=True)
+    stamp.write_text(digest)
+    return True
+
+
+if "PYTEST_XDIST_WORKER" not in os.environ:  # once per run, before any worker starts
+    drop_stale_kernel_caches(ROOT / "seat_env")
 
 
 @pytest.fixture(scope="session", autouse=True)
