@@ -123,7 +123,8 @@ def test_ar_prediction_iterates_the_model():
 
 
 def _plan_choice(spec, o):
-    """The first voltage of the cheapest plan, by evaluating every plan in full."""
+    """The first voltage of the cheapest plan, by evaluating every plan in full (the planner's
+    cost as Python, on the compiled plant step: a second path to what ``mpc_u`` inlines)."""
     Lp = spec.law()
     Ls = np.zeros(spec.law_state_size())
     law_start(Lp, o, Ls)
@@ -139,8 +140,8 @@ def _plan_choice(spec, o):
     for q in range(int(Lp[mpc.M_NLEV])):
         ua = Lp[mpc.M_LEV + q]
         for ub in [ua] + ([Lp[LP_U_MAX]] if ua < Lp[LP_U_MAX] else []):
-            costs[(ua, ub)] = mpc.plan_cost(y0, Pt, pred, ua, ub, int(Lp[mpc.M_NFIRST]), H, n_sub,
-                                            Lp[mpc.M_TC] / n_sub, Lp[mpc.M_XB], Lp[mpc.M_WX], math.inf)
+            costs[(ua, ub)] = mpc.plan_cost.py_func(y0, Pt, pred, ua, ub, int(Lp[mpc.M_NFIRST]), H, n_sub,
+                                                    Lp[mpc.M_TC] / n_sub, Lp[mpc.M_XB], Lp[mpc.M_WX], math.inf)
     return u, costs
 
 
