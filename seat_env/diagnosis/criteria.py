@@ -175,7 +175,7 @@ def model_errors(plans: Sequence[CritPlan], a_seats: Sequence[np.ndarray],
     """``model(p, a_seat, x_rel, with_floor=False).err_db`` for every run, bit for bit: runs of
     one sample rate and length are filtered as the rows of one array (each row through the
     same filter loop as alone), so that a fit's evaluation filters once per group of runs."""
-    out: list[np.ndarray] = [np.full(2, np.nan)] * len(plans)
+    out = [np.full(2, np.nan) for _ in plans]
     groups: dict[tuple[float, int], list[int]] = {}
     for i, (a, x) in enumerate(zip(a_seats, x_rels)):
         if np.all(np.isfinite(a)) and np.all(np.isfinite(x)):
