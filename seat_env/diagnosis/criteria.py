@@ -151,11 +151,9 @@ def model(p: CritPlan, a_seat: np.ndarray, x_rel: np.ndarray, with_floor: bool =
     if not (np.all(np.isfinite(a_seat)) and np.all(np.isfinite(x_rel))):
         nan = np.full(2, np.nan)
         return ModelCriteria(nan, np.full(2, np.nan), nan)
-    ws2 = _blocks(metrics.wd_filter(a_seat, p.fs)[p.n0:] ** 2, p.edges, np.sum)
-    xl = _lowpass(x_rel, p.fs)[p.n0:]
-    xmax, xmin = _blocks(xl, p.edges, np.max), _blocks(xl, p.edges, np.min)
+    ws2, xmax, xmin = model_blocks(p, a_seat, x_rel)
     vals = _values(p, ws2, xmax, xmin, slice(None))
-    err = DB * np.log(np.maximum(vals, 1e-300) / np.maximum(measured(p), 1e-300))
+    err = _err_db(vals, measured(p))
     floor = np.full(2, np.nan)
     if with_floor and p.k >= 3:
         loo = []
@@ -163,7 +161,7 @@ def model(p: CritPlan, a_seat: np.ndarray, x_rel: np.ndarray, with_floor: bool =
             keep = np.arange(p.k) != j
             m = _values(p, p.ws2, p.xmax, p.xmin, keep)
             v = _values(p, ws2, xmax, xmin, keep)
-            loo.append(DB * np.log(np.maximum(v, 1e-300) / np.maximum(m, 1e-300)))
+            loo.append(_err_db(v, m))
         loo = np.array(loo)
         sd = np.sqrt((p.k - 1) / p.k * np.sum((loo - loo.mean(0)) ** 2, axis=0))
         floor = np.sqrt((sd * math.sqrt(2.0 / math.pi)) ** 2 + p.bias_db ** 2)
@@ -185,18 +183,24 @@ def model_errors(plans: Sequence[CritPlan], a_seats: Sequence[np.ndarray],
         xl = _lowpass(np.stack([x_rels[i] for i in idx]), fs)
         for row, i in enumerate(idx):
             p = plans[i]
-            ws2 = _blocks(ws[row, p.n0:] ** 2, p.edges, np.sum)
-            x = xl[row, p.n0:]
-            vals = _values(p, ws2, _blocks(x, p.edges, np.max), _blocks(x, p.edges, np.min), slice(None))
-            out[i] = DB * np.log(np.maximum(vals, 1e-300) / np.maximum(measured(p), 1e-300))
+            out[i] = _err_db(_values(p, *_run_blocks(p, ws[row], xl[row]), slice(None)), measured(p))
     return out
 
 
 def model_blocks(p: CritPlan, a_seat: np.ndarray, x_rel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A model's per-block sums on the run's blocks: weighted seat energy, stroke max and min."""
-    ws2 = _blocks(metrics.wd_filter(a_seat, p.fs)[p.n0:] ** 2, p.edges, np.sum)
-    xl = _lowpass(x_rel, p.fs)[p.n0:]
-    return ws2, _blocks(xl, p.edges, np.max), _blocks(xl, p.edges, np.min)
+    return _run_blocks(p, metrics.wd_filter(a_seat, p.fs), _lowpass(x_rel, p.fs))
+
+
+def _run_blocks(p: CritPlan, aw_seat: np.ndarray, x_low: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`model_blocks` of a run's Wd-weighted seat acceleration and low-passed stroke."""
+    xl = x_low[p.n0:]
+    return _blocks(aw_seat[p.n0:] ** 2, p.edges, np.sum), _blocks(xl, p.edges, np.max), _blocks(xl, p.edges, np.min)
+
+
+def _err_db(values: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """``20 log10(values / reference)`` per criterion, in dB (both floored at 1e-300)."""
+    return DB * np.log(np.maximum(values, 1e-300) / np.maximum(reference, 1e-300))
 
 
 def weighted_err_db(p: CritPlan, blocks: tuple, w: np.ndarray) -> np.ndarray:
@@ -209,7 +213,7 @@ def weighted_err_db(p: CritPlan, blocks: tuple, w: np.ndarray) -> np.ndarray:
     def vals(s2, hi, lo):
         tfe = math.sqrt(float(w @ s2) / max(float(w @ p.wb2), 1e-300))
         return np.array([tfe, 1e3 * (float(np.max(hi[keep])) - float(np.min(lo[keep])))])
-    return DB * np.log(np.maximum(vals(ws2, xmax, xmin), 1e-300) / np.maximum(vals(p.ws2, p.xmax, p.xmin), 1e-300))
+    return _err_db(vals(ws2, xmax, xmin), vals(p.ws2, p.xmax, p.xmin))
 
 
 def run_gap(err_db: np.ndarray) -> float:

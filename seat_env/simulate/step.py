@@ -176,4 +176,3 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     stats[STEP_STATS.sum_soft_excess2] = soft2
     stats[STEP_STATS.last_aw2] = aw * aw
     observe(S, E, a_base[k0 + n], obs)
-
