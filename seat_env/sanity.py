@@ -1,5 +1,5 @@
 """Physical sanity of measured runs: what the data contract's format checks cannot
-see (README "Measured runs", thresholds below).
+see (``docs/formats/measured-runs.md``, "Physical sanity"; thresholds below).
 
 - a **dead channel**: ``a_base``, ``a_seat`` or ``x_rel`` constant (peak to peak
   below :data:`DEAD_PTP`) -- an error;

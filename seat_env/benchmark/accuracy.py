@@ -1,4 +1,4 @@
-"""``seat-env bench accuracy``: the integration error of the internal step over
+"""``seat-env benchmark accuracy``: the integration error of the internal step over
 the whole operating envelope, against a fine reference.
 
 Every case is a plant (the nominal, and every catalogue effect with one of its

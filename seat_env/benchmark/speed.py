@@ -1,4 +1,4 @@
-"""``seat-env bench speed``: speed figures against references measured in the same run.
+"""``seat-env benchmark speed``: speed figures against references measured in the same run.
 
 Machines are shared and noisy, so every ratio is taken round by round (ours,
 then the reference, then ours...) and the median of the rounds is reported.

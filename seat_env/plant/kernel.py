@@ -166,7 +166,7 @@ def pack(params, load_kg: float) -> np.ndarray:
 
 
 #: Internal rates, Hz, below which a plant's TFE or s_tx moves by more than 1e-4
-#: (``seat-env bench accuracy``). The rigid plant meets it at one RK4 step per
+#: (``seat-env benchmark accuracy``). The rigid plant meets it at one RK4 step per
 #: 1 kHz sample, every effect at the ends of its range included; a damper behind a
 #: series element (free play, a compliant mount) does not: its piston's velocity
 #: switches with the contact, and RK4 converges at first order across it.

@@ -12,8 +12,8 @@ and explained, for users, on its page of the docs (``docs/formats/``):
 - ``benchmark-paper``, ``benchmark-controllers``, ``benchmark-robustness``,
   ``benchmark-diagnosis``: the ``--json`` of ``seat-env benchmark paper``,
   ``controllers``, ``robustness`` and ``diagnosis`` (``seat-env/benchmark-diagnosis/1``);
-- ``bench-speed``, ``bench-accuracy``: the ``--json`` of ``seat-env bench speed``
-  and ``bench accuracy``;
+- ``bench-speed``, ``bench-accuracy``: the ``--json`` of ``seat-env benchmark speed``
+  and ``benchmark accuracy``;
 - ``evaluate``: ``seat-env evaluate --json``.
 
 Reading a schema needs nothing beyond the standard library; :func:`validate`
