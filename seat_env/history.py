@@ -3,7 +3,7 @@
 The network sees the last ``n`` observations, oldest first, flattened. At an
 episode's start the history is the first observation repeated ``n`` times, so a
 policy never sees another episode's readings. Training (:mod:`seat_env.sb3`),
-evaluation (:mod:`agents.policy`) and deployment (:mod:`seat_env.deploy`) stack
+evaluation (:mod:`seat_env.agents.policy`) and deployment (:mod:`seat_env.deploy`) stack
 through this one class.
 """
 

@@ -67,7 +67,6 @@ SMOOTH_BINS = 4
 MODEL_REL = 0.02
 DB = 20.0 / math.log(10.0)
 CENTRES = metrics.third_octave_centres(*BAND_HZ)
-NOMINAL = (0.5, 0.63, 0.8, 1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0, 10.0)
 EDGES = np.column_stack([CENTRES * 10 ** (-1 / 20), CENTRES * 10 ** (1 / 20)])
 _EPS = 1e-300
 

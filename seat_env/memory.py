@@ -71,10 +71,6 @@ def check_memory(need_bytes: float, what: str, hint: str) -> None:
 #: Peak bytes per sample of simulating, replaying and writing one run (measured 150-270).
 RUN_BYTES_PER_SAMPLE = 400
 
-#: Peak bytes per row and sample of a batch of closed-loop rollouts with their
-#: criteria (``simulate.rollout_criteria``; measured 64) and of a batch of
-#: white-noise excitations (``excitation.white_noise_batch``; measured 59).
-BATCH_BYTES_PER_SAMPLE = 100
 #: Peak bytes per sub-env and sample of the native vector env (its excitations and
 #: a reset of every sub-env at once; measured 66).
 VECTOR_BYTES_PER_SAMPLE = 100

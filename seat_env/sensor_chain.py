@@ -45,7 +45,6 @@ import numpy as np
 from .errors import InputError
 
 CHANNELS = ("a_seat", "a_base", "x_rel")
-UNITS = {"a_seat": "m/s^2", "a_base": "m/s^2", "x_rel": "m"}
 KEYS = ("gain", "skew_s", "highpass_hz", "lowpass_hz", "lowpass_order", "offset", "drift_per_s")
 SCHEMA = "seat-env/sensors/1"
 #: Accepted ranges (a value outside is a typo or a unit mix-up, not a sensor).
@@ -215,14 +214,6 @@ def apply_dynamics(x: np.ndarray, fs: float, *chains: ChannelChain) -> np.ndarra
             y = sosfilt(sos, y)
     gain = math.prod(c.gain for c in chains)
     return gain * y if gain != 1.0 else np.array(y, dtype=float, copy=True)
-
-
-def dynamics_response(f: np.ndarray, fs: float, *chains: ChannelChain) -> np.ndarray:
-    """Complex response of :func:`apply_dynamics` at ``f`` Hz."""
-    H = np.ones(np.shape(f), dtype=complex)
-    for c in chains:
-        H = H * c.response(f, fs)
-    return H
 
 
 @lru_cache(maxsize=256)

@@ -136,7 +136,10 @@ class SeatSuspensionVectorEnv(VectorEnv):
                 if ep.a_base.size != s.n_samples:
                     raise InputError(f"reset: a_base must have {s.n_samples} samples in the vector env")
                 self._a_base[i] = ep.a_base
-            self._W[i, WORKSPACE.slice("params")] = K.pack(s.plant_for(ep), ep.load_kg)
+            try:
+                self._W[i, WORKSPACE.slice("params")] = K.pack(s.plant_for(ep), ep.load_kg)
+            except ValueError as exc:  # as the single env refuses it
+                raise InputError(f"reset: {exc}") from None
             for k, v in (ep.draws or {}).items():
                 self.draws[k][i] = v
             env_reset(self._W[i], self._a_base[i], self._out[i], _NO_REC)

@@ -13,7 +13,6 @@ from seat_env.diagnosis import fit, gap, phase, run_diagnosis
 from seat_env.excitation import white_noise
 from seat_env.presets import load_params
 from seat_env.plant.effects import apply_effects
-from seat_env.runs import write_run
 from seat_env.simulate import Controller, replay_arrays, simulate
 
 from test_diagnosis_blind import FIT_DESIGN, HOLD_DESIGN, write_noisy

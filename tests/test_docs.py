@@ -11,7 +11,6 @@ import re
 import subprocess
 import sys
 from functools import lru_cache
-from pathlib import Path
 
 import pytest
 
@@ -137,3 +136,16 @@ def test_the_ten_lines_print_what_the_docs_say(capsys):
     printed = capsys.readouterr().out.strip()
     assert re.fullmatch(r"TFE \d\.\d{3}, s_tx \d+\.\d mm", printed)
     assert f"prints `{printed}`" in readme and f"prints `{printed}`" in start
+
+
+def test_every_member_the_api_page_lists_exists():
+    """mkdocstrings leaves out a listed member that does not exist without a warning, so the
+    API page's ``members:`` lists are checked against the modules here."""
+    import importlib
+
+    text = (DOCS / "api.md").read_text()
+    blocks = re.findall(r"^::: (\S+)\n(?:    options:\n      members: \[([^\]]*)\])?", text, flags=re.M)
+    assert len(blocks) > 20
+    missing = [f"{mod}.{name.strip()}" for mod, members in blocks for name in members.split(",")
+               if name.strip() and not hasattr(importlib.import_module(mod), name.strip())]
+    assert not missing, missing

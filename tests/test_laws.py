@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from seat_env.laws import comfort, damper_observer as DO, lqg, mpc
+from seat_env.laws import damper_observer as DO, lqg, mpc
 from seat_env.laws.arpredict import ar_predict, fit_ar
 from seat_env.control import law_start, law_u
 from seat_env.laws.layout import LAW, LP_U_MAX

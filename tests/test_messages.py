@@ -14,7 +14,6 @@ import pytest
 from seat_env.env import SeatSuspensionEnv
 from seat_env.errors import InputError
 
-from conftest import run_cli
 
 
 def test_step_before_reset_says_so():

@@ -9,7 +9,7 @@ import pytest
 from conftest import one_line_refusal, run_cli, run_main
 from seat_env.errors import InputError
 from seat_env.sensor_chain import (ChannelChain, SensorChain, apply_dynamics, chain_from_mapping, fractional_delay,
-                                   read_sensors, sensors_text, write_sensors)
+                                   read_sensors, write_sensors)
 
 FS = 1000.0
 

@@ -99,20 +99,6 @@ def robustness_section(result: dict, name: str) -> list[str]:
     return lines
 
 
-def write_card(train_json: str | Path, front_json: str | Path, policy_zip: str | Path, out: str | Path,
-               command: str, notes: str = "", robustness_json: str | Path | None = None,
-               config: str | None = None) -> None:
-    from seat_env.atomic import write_text
-
-    from .policy import read_metadata
-
-    rec = json.loads(Path(train_json).read_text())
-    front = json.loads(Path(front_json).read_text())
-    rob = json.loads(Path(robustness_json).read_text()) if robustness_json else None
-    write_text(out, model_card(rec, front, command, read_metadata(policy_zip), notes, name=str(policy_zip),
-                               robustness=rob, config=config))
-
-
 def refresh_card(card: str | Path, front_json: str | Path, robustness_json: str | Path | None = None,
                  name: str | None = None) -> None:
     """Re-score an existing card: keep its header (everything above ``## Evaluation``:

@@ -17,9 +17,6 @@ from .laws import AGENTS, law_agent
 from .policy import OnnxAgent, PolicyAgent
 from .skyhook import SkyHookAgent
 
-#: The classical agents by name (settings from the model preset).
-CLASSICAL = ("constant", "skyhook", "guard")
-
 
 def load_agent(spec: str, params=None, **settings) -> Agent:
     """``constant``, ``skyhook``, ``guard`` (settings as keyword arguments, defaults

@@ -25,7 +25,7 @@ from .front import (FRONT_DURATION_S, FRONT_LOADS, FRONT_RMS, FRONT_SEEDS, polic
 from .front_plot import plot_front
 from .front_text import format_front
 
-#: ``seat-env benchmark controllers`` (the former name of :func:`run_front_benchmark`).
+#: ``seat-env benchmark controllers``: an alias of :func:`run_front_benchmark`, named after the command.
 run_controller_benchmark = run_front_benchmark
 
 __all__ = ["FRONT_DURATION_S", "FRONT_LOADS", "FRONT_RMS", "FRONT_SEEDS", "format_front", "plot_front",

@@ -177,7 +177,7 @@ def run_front_benchmark(policy: str | None = None, plant: str = "paper", seeds: 
     policy's margins. ``plant`` is the model preset the controllers read; ``truth``
     (PlantParams, default: the preset) the plant they run on. ``agent``: an already
     loaded policy instead of ``policy``. ``limit``: ``cached`` (use the cache, the
-    nominal one ships), ``compute`` (compute what the cache lacks: hours), ``off``."""
+    nominal one ships), ``compute`` (compute what the cache lacks; long), ``off``."""
     from ..agents.registry import load_agent
 
     t0, c0 = time.time(), time.process_time()

@@ -1,8 +1,8 @@
 """``seat-env benchmark training``: the PPO trainers side by side.
 
 Each row (:data:`TRAINERS`: SB3's own PPO loops on ``configs/train/ppo.yaml``, the
-baseline; :mod:`seat_env.agents.training.batched_ppo`'s loops on the same
-settings; both on ``ppo-fast.yaml``) is one ``seat-env train`` run from a fresh start, with the same
+baseline, on numba's default or one env thread; :mod:`seat_env.agents.training.batched_ppo`'s
+loops on the same settings; both on ``ppo-fast.yaml``; the batched loops on ``ppo-wide.yaml``) is one ``seat-env train`` run from a fresh start, with the same
 env, reward and seed, and:
 
 - **env-steps/s end to end**: timesteps over the training's wall time (model and
@@ -39,11 +39,12 @@ from ..errors import InputError
 from .controllers import FRONT_DURATION_S, FRONT_LOADS, FRONT_RMS, run_controller_benchmark
 from .families import CLASSICAL
 
-#: Validation excitation seeds (those of the sweeps; the benchmark seeds 31001-31008 stay unseen).
+#: Validation excitation seeds: the first two of the sweeps' 32001-32008 (the benchmark seeds
+#: 31001-31008 stay unseen).
 VALIDATION_SEEDS = (32001, 32002)
 #: The rows: a training config and its ``--set`` overrides. ``sb3``: SB3's own loops on
-#: ``configs/train/ppo.yaml`` with the env's kernels on numba's default threads (PPO as it
-#: trained before ``env_threads``; the baseline); ``sb3-1t``: the same on one env thread;
+#: ``configs/train/ppo.yaml`` with the env's kernels on numba's default threads (the
+#: baseline); ``sb3-1t``: the same on one env thread;
 #: ``wide``: ``ppo-wide.yaml`` (ppo.yaml's update on 64 envs x 128 steps);
 #: ``batched``: ppo.yaml's settings through
 #: ``seat_env.agents.training.batched_ppo`` (the same policy, bit for bit); ``fast``: ``ppo-fast.yaml``.
@@ -208,7 +209,8 @@ def run_trainer(name: str, front: dict, max_steps: int, eval_every: int, seed: i
 
 
 def validation_front(progress: bool = True) -> dict[str, Any]:
-    """The classical front on the validation seeds, as the sweeps compute it."""
+    """The classical front (constant and sky-hook) on this benchmark's validation seeds
+    (:data:`VALIDATION_SEEDS`), by the front benchmark limited to the classical families."""
     if progress:
         import sys
 

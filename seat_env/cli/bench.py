@@ -1,6 +1,6 @@
-"""``seat-env bench speed|accuracy``: the old spelling of ``seat-env benchmark speed|accuracy``.
+"""``seat-env bench speed|accuracy``: a deprecated alias of ``seat-env benchmark speed|accuracy``.
 
-Kept for one release; it warns on stderr in one line, then runs the benchmark.
+It warns on stderr in one line, then runs the benchmark (its removal: ``CHANGELOG.md``, "Deprecated").
 """
 
 from __future__ import annotations

@@ -45,14 +45,13 @@ step from the optimum), percentile intervals at :data:`LEVEL`.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
 
 from .. import kinematics as kin
-from ..sensor_chain import CHANNELS, IDEAL, ChannelChain, SensorChain, apply_dynamics
+from ..sensor_chain import CHANNELS, IDEAL, SensorChain
 
 #: Parameter ranges (and log scale) of each kind of term.
 GAIN_RANGE = (0.5, 2.0)

@@ -38,7 +38,6 @@ from .. import metrics
 BLOCK_S = 10.0
 LP_HZ = 20.0
 DB = 20.0 / math.log(10.0)
-NAMES = ("tfe", "s_tx")
 
 
 @dataclass
@@ -214,9 +213,3 @@ def weighted_err_db(p: CritPlan, blocks: tuple, w: np.ndarray) -> np.ndarray:
         tfe = math.sqrt(float(w @ s2) / max(float(w @ p.wb2), 1e-300))
         return np.array([tfe, 1e3 * (float(np.max(hi[keep])) - float(np.min(lo[keep])))])
     return _err_db(vals(ws2, xmax, xmin), vals(p.ws2, p.xmax, p.xmin))
-
-
-def run_gap(err_db: np.ndarray) -> float:
-    """One run's criteria gap: RMS over the two criteria's dB errors."""
-    e = np.asarray(err_db, dtype=float)
-    return float(np.sqrt(np.mean(e ** 2))) if np.all(np.isfinite(e)) else float("nan")

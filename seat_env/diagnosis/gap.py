@@ -22,7 +22,7 @@ The spectra are computed here rather than through
 spectra are taken once per run and the fit only transforms the model's seat
 acceleration; ``tests/test_diagnosis.py`` checks both agree.
 
-The *noise floor* (:func:`noise_floor`) is the gap that a model exact but for
+The *noise floor* (:func:`band_floor`) is the gap that a model exact but for
 the measurement's noise would still show: the per-bin spread of the paired
 difference ``dB(T_model) - dB(T_meas)`` under a delete-one-segment jackknife,
 turned into an expected absolute error ``sigma * sqrt(2/pi)`` and aggregated
@@ -232,13 +232,6 @@ def residuals(rd: RunData, db: np.ndarray) -> np.ndarray:
 SERIAL = False
 
 
-def replay_many(params: PlantParams | Sequence[PlantParams], rds: Sequence[RunData]) -> list[np.ndarray]:
-    """The model's seat acceleration for every run (open loop, from rest),
-    plants batched per sample rate through :func:`kernel.integrate_batch`."""
-    plist = list(params) if isinstance(params, (list, tuple)) else [params] * len(rds)
-    return [r[:, K.TRAJECTORY.a_seat] for r in replay_records(plist, rds)]
-
-
 def replay_records(plist: Sequence[PlantParams], rds: Sequence[RunData]) -> list[np.ndarray]:
     """Model trajectories (N x kernel.TRAJECTORY.size) of the runs ``rds`` for plants ``plist``."""
     if SERIAL or len(rds) == 1:
@@ -360,17 +353,6 @@ class Comparison:
     @property
     def xb_floor_db(self) -> float:
         return _mean_rms(self.xb_floor)
-
-    def subset(self, idx: Sequence[int]) -> "Comparison":
-        idx = list(idx)
-
-        def pick(a):
-            return None if a is None else a[idx]
-        return Comparison([self.names[i] for i in idx], self.band_abs[idx], self.band_signed[idx],
-                          self.band_floor[idx], self.run_gap[idx], self.run_floor[idx],
-                          [self.criteria[i] for i in idx], [self.T_model[i] for i in idx],
-                          self.crit_err[idx], self.crit_floor[idx], pick(self.phase_abs), pick(self.phase_floor),
-                          pick(self.phase_deg), pick(self.xb_abs), pick(self.xb_floor))
 
 
 def _mean_rms(a: np.ndarray | None) -> float:

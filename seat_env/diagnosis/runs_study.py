@@ -20,6 +20,7 @@ from ..errors import InputError, RunFormatError
 from ..memory import DIAGNOSE_BYTES_PER_SAMPLE, check_memory
 from ..runs import check_disjoint
 from ..params import PlantParams
+from ..plant.kernel import TRAJECTORY
 from ..sensor_chain import IDEAL
 from . import fit as fitmod
 from . import criteria, gap, noise, phase
@@ -236,7 +237,7 @@ def diagnose(runs_dir, nominal: PlantParams, holdout, singles, progress: bool, w
 
 def _document(study: "RunsStudy", stage, res, verdict: dict, budget, workers) -> tuple[dict, dict, PlantParams]:
     """The result document of a search on measured runs, its plot data and the final plant."""
-    from .words import r, rl
+    from .words import r
 
     rds, nominal, th = study.rds, study.nominal, res.thresholds
     chained = [gap.with_chain(rd, stage.reported) for rd in rds]
@@ -388,7 +389,7 @@ def _where(rds, nom_all, nom_recs, all_floor_bands, all_floor_runs, all_floor):
     lo, hi = where.locate_band(prof, prof_floor)
     worst_runs = where.locate_runs(nom_all.names, nom_all.run_gap, all_floor_runs)
     ctrl, groups = where.locate_controller([rd.controller for rd in rds], nom_all.run_gap, all_floor_runs)
-    time_s, time_info = where.locate_time(rds, [rec[:, 0] for rec in nom_recs])
+    time_s, time_info = where.locate_time(rds, [rec[:, TRAJECTORY.a_seat] for rec in nom_recs])
     signed = float(np.nanmean(nom_all.band_signed[:, lo:hi + 1]))
     where_doc = {"band_hz": [gap.nominal_centre(lo), gap.nominal_centre(hi)], "runs": worst_runs,
                  "controller": ctrl, "time_s": time_s,

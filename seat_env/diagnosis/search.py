@@ -1,7 +1,7 @@
 """The search for an explanation: single candidates, then compound models.
 
 Shared by measured runs (:mod:`.runs_study`) and criteria tables
-(:mod:`.table_study`), which supply a :class:`Study`: the problems to fit
+(:class:`.summary.TableStudy`), which supply a :class:`Study`: the problems to fit
 (one per fold) and the held-out evaluation of a model fitted on them.
 
 1. **Single candidates.** Every candidate of :mod:`.candidates` (each effect
@@ -15,7 +15,7 @@ Shared by measured runs (:mod:`.runs_study`) and criteria tables
    that pass, the lowest combined held-out score ``sqrt(band^2 + criteria^2 +
    phase^2)`` wins.
 3. **Forms.** When an effect is accepted and the held-out gap is still above
-   the noise, its other natural forms (:attr:`Effect.forms`) are fitted in its
+   the noise, its other natural forms (:attr:`seat_env.plant.effects.Effect.forms`) are fitted in its
    place, all parameters together, and a form is kept if it passes against
    the model with the template.
 4. **Compound steps.** While the model holds fewer than :data:`MAX_COMPONENTS`

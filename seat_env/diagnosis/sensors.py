@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Sequence
 
-import numpy as np
 
 from .. import kinematics as kin
 from ..sensor_chain import CHANNELS, IDEAL, SensorChain
@@ -42,10 +41,6 @@ class SensorStage:
     source: str
     selection: cf.Selection | None = None
     doc: dict = field(default_factory=dict)
-
-    def partial(self, upto: int) -> SensorChain:
-        """The reported chain with only the first ``upto`` accepted channels."""
-        return restrict(self.reported, self.accepted[:upto])
 
 
 def restrict(chain: SensorChain, channels: Sequence[str]) -> SensorChain:

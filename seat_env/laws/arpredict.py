@@ -40,25 +40,6 @@ def fit_ar(order: int, control_hz: float = 100.0, band_hz=PAPER_BAND_HZ, fs: flo
     return np.array(_fit(int(order), float(control_hz), (float(band_hz[0]), float(band_hz[1])), float(fs)))
 
 
-def prediction_gain(phi: np.ndarray, horizon: int, control_hz: float = 100.0, band_hz=PAPER_BAND_HZ,
-                    fs: float = 1000.0, seed: int = AR_FIT_SEED + 1, duration_s: float = 120.0) -> np.ndarray:
-    """Share of the base acceleration's variance that the model predicts 1..horizon steps
-    ahead (1 - MSE/variance), on an excitation of another seed: documents how far ahead
-    the base can be predicted at all."""
-    a = white_noise_batch([1.0], duration_s, fs, [seed], band_hz=band_hz)[0][::int(round(fs / control_hz))]
-    p = phi.size
-    hist = np.zeros(p)
-    err = np.zeros(horizon)
-    count = 0
-    pred = np.empty(horizon)
-    for k in range(p, a.size - horizon):
-        hist[:] = a[k - p + 1:k + 1][::-1]
-        ar_predict(phi, hist, pred)
-        err += (pred - a[k + 1:k + 1 + horizon]) ** 2
-        count += 1
-    return 1.0 - err / count / np.var(a)
-
-
 @njit(cache=True)
 def ar_predict(phi, hist, out):
     """The next ``out.size`` values of the AR model from its history ``hist`` (newest

@@ -132,7 +132,7 @@ def plan_cost(y0, Pt, pred, ua, ub, n_first, H, n_sub, h, x_b, w_x, bound):
             ta = a0 + (a1 - a0) * j / n_sub
             te = a0 + (a1 - a0) * (j + 1) / n_sub
             y, k1, a_seat, _ = K.rk4_step(y, k1, 0.5 * (ta + te), te, u, h, Pt)
-            over = abs(y[0]) - x_b
+            over = abs(y[K.STATE.x]) - x_b
             J += h * a_seat * a_seat
             if over > 0.0:
                 J += h * w_x * over * over

@@ -137,14 +137,14 @@ def control_step(S, E, P, a_base, k0, n, u_cmd, Ts, n_sub, sos, pole, x_soft, st
     for j in range(n):
         k = k0 + j
         y, k1, a_seat, f_mr = advance_sample(S, Pt, y, k1, a_base[k], a_base[k + 1], u_cmd, Ts, n_sub)
-        v_abs = y[1] + S[STATE.v_base]
+        v_abs = y[STATE.v] + S[STATE.v_base]
         v_hp = highpass_step(v_hp, v_abs, v_raw, pole)
         v_raw = v_abs
         aw, z0, z1 = biquad(s0, a_seat, z0, z1)
         aw, z2, z3 = biquad(s1, aw, z2, z3)
         aw, z4, z5 = biquad(s2, aw, z4, z5)
         sum_aw2 += aw * aw
-        x = y[0]
+        x = y[STATE.x]
         depth = abs(x) - x_stop
         if depth > 0.0:
             contact += 1.0

@@ -41,7 +41,7 @@ _INLINE = dict(cache=True, inline="always")
 
 @njit(**_INLINE)
 def _vector_row(W, a_base, out, u, pending, steps_left, next_step, res, flags, b, no_record):
-    """Sub-env ``b`` of :func:`vector_step` (``no_record``: an empty record, see :func:`env_step`)."""
+    """Sub-env ``b`` of :func:`vector_step` (``no_record``: an empty record, see :func:`.workspace.env_step`)."""
     if pending[b]:
         for q in range(VECTOR_RESULT.size):
             res[q, b] = 0.0

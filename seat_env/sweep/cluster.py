@@ -13,7 +13,7 @@ to ``ray_current_cluster`` in Ray's temp dir (``$RAY_TMPDIR/ray``, else
 ``$TMPDIR/ray``, else ``/tmp/ray``), else any Ray running here. An address that
 cannot be reached is an :class:`~seat_env.errors.InputError` naming the address
 and where it came from (the option, ``RAY_ADDRESS`` or that file), found by a
-TCP connection first, so that a dead address costs seconds, not Ray's retries.
+TCP connection first, so that a dead address fails at once instead of through Ray's retries.
 
 ``ray.shutdown()`` ends the connection (and the local Ray). Importing this module
 does not import Ray.

@@ -32,8 +32,8 @@ def make_vec_env(cfg: dict, n_envs: int, seed: int):
 def set_env_threads(value) -> None:
     """Threads of the native vector env's numba kernels in this process (the config's
     ``env_threads``: 1 to the number of cores, or 0 for numba's default, one per core).
-    numba's OpenMP pool is torch's: beside torch on one thread, the kernel on two
-    threads stepped about 100x slower (docs/training-speed.md), so the default is 1."""
+    numba's OpenMP pool is torch's, and beside torch on one thread the two pools contend
+    (docs/training-speed.md), so the default is 1."""
     import numba
 
     most = int(numba.config.NUMBA_NUM_THREADS)

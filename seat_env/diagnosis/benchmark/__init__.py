@@ -14,7 +14,7 @@ Draws (:func:`draw_case`), each part over its documented range:
   play (``free_play_hold`` uniform 0-1, 30 %), a driver lag beside the delay
   (20 %);
 * **calibration errors**: a key of ``diagnosis.candidates.CALIBRATION_KEYS``
-  off by a factor log-uniform within its range, at least :data:`MIN_FACTOR`
+  off by a factor log-uniform within its range, at least :data:`.draws.MIN_FACTOR`
   from 1;
 * **sensor faults** (:data:`SENSOR_FAULTS`): one channel of ``a_seat``,
   ``a_base``, ``x_rel``; a gain 0.80-0.95 or 1.05-1.20, a skew of 2-12 ms
@@ -23,7 +23,7 @@ Draws (:func:`draw_case`), each part over its documented range:
   discretised with a first-order hold, skews by an exact band-limited delay),
   not by :mod:`seat_env.sensor_chain`;
 * plant draws whose own noise-free gap on the fit runs or on the held-out
-  runs is below :data:`MIN_EFFECT_DB` are redrawn (too small to halve, or
+  runs is below :data:`.draws.MIN_EFFECT_DB` are redrawn (too small to halve, or
   invisible to any held-out judgement), and in a compound every part must
   show on its own.
 

@@ -57,12 +57,13 @@ def _clean_runs(truth: PlantParams, design: list, duration_s: float, fs: float, 
 def _own_gap(nominal: PlantParams, runs: list) -> float:
     """Noise-free gap of the runs replayed through ``nominal`` (mean over runs, dB)."""
     from .. import gap
+    from ...plant.kernel import TRAJECTORY
     from ...simulate import replay_arrays
 
     g = []
     for r in runs:
         rd = gap.prepare(r)
-        g.append(gap.run_gap(rd, replay_arrays(nominal, r.load_kg, r.a_base, r.u, r.fs)[:, 0]))
+        g.append(gap.run_gap(rd, replay_arrays(nominal, r.load_kg, r.a_base, r.u, r.fs)[:, TRAJECTORY.a_seat]))
     return float(np.mean(g))
 
 
