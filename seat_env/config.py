@@ -35,9 +35,16 @@ def config_path(kind: str, name: str) -> Path:
     raise InputError(f"{name}: no such {kind} config (known: {', '.join(known) or 'none'})")
 
 
+#: A float in exponent form without a dot or an exponent sign (``2.682e5``, ``5e4``, ``1e-3``):
+#: a float in YAML 1.2, a string under PyYAML's YAML 1.1 rules.
+_EXPONENT_FLOAT = r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"
+
+
 def _unique_key_loader():
     """PyYAML's SafeLoader, refusing a mapping that holds a key twice (the plain
-    loader keeps the last one silently)."""
+    loader keeps the last one silently), and reading ``2.682e5`` as a number, as YAML 1.2 does."""
+    import re
+
     import yaml
 
     class UniqueKeyLoader(yaml.SafeLoader):
@@ -55,6 +62,8 @@ def _unique_key_loader():
                                     f"(first at line {first.start_mark.line + 1})", key_node.start_mark)
             return super().construct_mapping(node, deep=deep)
 
+    UniqueKeyLoader.add_implicit_resolver("tag:yaml.org,2002:float", re.compile(_EXPONENT_FLOAT),
+                                          list("-+0123456789."))
     return UniqueKeyLoader
 
 

@@ -203,7 +203,9 @@ def locate_bad_cell(table: Table, columns: Sequence[str], fail) -> None:
     for no, body in table.rows():
         cells = body.split(",")
         if len(cells) != len(header):
-            fail(f"{table.path}: line {no}: {len(cells)} values for {len(header)} columns")
+            # a decimal comma splits one value in two: more values than columns, digits either side
+            hint = " (a decimal comma?)" if len(cells) > len(header) and re.search(r"\d,\d", body) else ""
+            fail(f"{table.path}: line {no}: {len(cells)} values for {len(header)} columns{hint}")
         for name, j in zip(columns, idx):
             cell = unquote(cells[j])
             if not cell:
@@ -211,8 +213,7 @@ def locate_bad_cell(table: Table, columns: Sequence[str], fail) -> None:
             try:
                 float(cell)
             except ValueError:
-                hint = " (a decimal comma?)" if re.fullmatch(r"\s*[-+]?\d+,\d+\s*", cells[j]) else ""
-                fail(f"{table.path}: line {no}: column {name!r}: value {show(cells[j].strip())} is not a number{hint}")
+                fail(f"{table.path}: line {no}: column {name!r}: value {show(cells[j].strip())} is not a number")
     fail(f"{table.path}: could not be read as numbers")
 
 

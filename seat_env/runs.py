@@ -170,15 +170,21 @@ def _read_sidecar(path: Path) -> dict[str, Any]:
     if path.stat().st_size > 1 << 20:
         _fail(f"{path}: {format_size(path.stat().st_size)} is too large for a sidecar (at most 1 MB)")
     try:
-        meta = json.loads(path.read_text(encoding="utf-8-sig"))
+        meta = json.loads(path.read_text(encoding="utf-8-sig"), parse_constant=_no_constant)
     except UnicodeDecodeError:
         _fail(f"{path}: not a text file")
     except json.JSONDecodeError as exc:
         _fail(f"{path}: line {exc.lineno}: not valid JSON ({exc.msg})")
+    except ValueError as exc:  # NaN or Infinity, which JSON does not have
+        _fail(f"{path}: {exc}")
     except RecursionError:
         _fail(f"{path}: nested too deeply to be a sidecar")
     check_meta(meta, str(path))
     return meta
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number; numbers must be finite")
 
 
 def _is_number(val: Any) -> bool:
@@ -216,6 +222,8 @@ def check_meta(meta: Any, where: str) -> None:
     exc = meta.get("excitation")
     if exc is not None and not isinstance(exc, dict):
         _fail(f"{where}: field 'excitation' must be an object")
+    if "notes" in meta and not isinstance(meta["notes"], str):
+        _fail(f"{where}: field 'notes' must be a string, got {_show(meta['notes'])}")
 
 
 _show = show

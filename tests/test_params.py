@@ -1,4 +1,5 @@
 import math
+import re
 
 import pytest
 import yaml
@@ -78,6 +79,16 @@ def test_duplicate_keys_are_refused_naming_key_and_lines(tmp_path):
     path = _write_plant(tmp_path / "d.yaml", data, "k_spring: 1950.0\n")
     with pytest.raises(InputError, match=r"line 24: key 'k_spring' appears twice \(first at line 2\)"):
         load_params(path)
+
+
+def test_exponent_numbers_without_a_dot_are_numbers(tmp_path):
+    """``2.682e5`` and ``3e2`` (the docs' own form) are floats, as in YAML 1.2, not strings."""
+    save_params(load_params("paper"), tmp_path / "p.yaml")
+    text = (tmp_path / "p.yaml").read_text()
+    text = re.sub(r"(?m)^k_stop: .*$", "k_stop: 2.682e5", re.sub(r"(?m)^c_stop: .*$", "c_stop: 3e2", text))
+    (tmp_path / "p.yaml").write_text(text)
+    p = load_params(str(tmp_path / "p.yaml"))
+    assert (p.k_stop, p.c_stop) == (268200.0, 300.0)
 
 
 def test_presets_load_and_a_saved_file_round_trips(tmp_path):

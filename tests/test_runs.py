@@ -117,6 +117,9 @@ BAD_JSON = {
     "no controller": ({"load_kg": 55}, "controller"),
     "constant without u": ({"load_kg": 55, "controller": {"type": "constant"}}, "'u'"),
     "negative load": ({"load_kg": -3, "controller": {"type": "constant", "u": 0}}, "load_kg"),
+    "NaN anywhere": ({"load_kg": 55, "controller": {"type": "constant", "u": 0}, "excitation": {"rms_ms2": float("nan")}},
+                     "NaN is not a JSON number"),
+    "notes not text": ({"load_kg": 55, "controller": {"type": "constant", "u": 0}, "notes": 5}, "'notes' must be a string"),
 }
 
 

@@ -150,6 +150,15 @@ def _write_text_run(tmp_path, runs_dir, transform):
     return tmp_path / "r1"
 
 
+def test_a_decimal_comma_is_named(runs_dir, tmp_path):
+    def fn(lines):
+        cells = lines[10].split(",")
+        cells[2] = cells[2].replace(".", ",", 1) if "." in cells[2] else "0,5"
+        return lines[:10] + [",".join(cells)] + lines[11:]
+    with pytest.raises(RunFormatError, match=r"line 11: \d+ values for \d+ columns \(a decimal comma\?\)"):
+        read_run(_write_text_run(tmp_path, runs_dir, fn))
+
+
 def test_line_numbers_count_blank_and_comment_lines(runs_dir, tmp_path):
     def fn(lines):
         cells = lines[50].split(",")

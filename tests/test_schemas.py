@@ -456,11 +456,35 @@ def test_bench_accuracy_and_evaluate_json_follow_the_schemas(tmp_path, monkeypat
     acc = json.loads((tmp_path / "acc.json").read_text())
     assert [r["plant"] for r in acc["rows"]][:1] == ["nominal"] and len(acc["rows"]) == 3
     assert_valid(acc, "bench-accuracy")
-    for agent in (["skyhook"], ["constant", "--u", "2"], ["guard"]):
+    for agent in (["skyhook"], ["constant", "--u", "2"], ["guard"], ["add"]):
         out = tmp_path / f"eval-{agent[0]}.json"
         assert main(["evaluate", "--agent", *agent, "--load", "55", "--rms", "1.0,1.5", "--duration", "3",
                      "--seed", "0", "--json", str(out), "--effect", "control_delay:delay_s=0.03"]) == 0
         assert_valid(json.loads(out.read_text()), "evaluate")
+
+
+def test_the_schemas_enumerate_what_the_code_accepts():
+    """The agent kinds of ``evaluate --json`` and a sweep's metrics, as the schemas list them, are
+    the ones the code knows (a new agent or metric must reach its schema)."""
+    from seat_env.agents.laws import AGENTS
+    from seat_env.sweep.spec import METRICS
+
+    evaluate = schemas.load("evaluate")["properties"]["agent"]["properties"]["agent"]["enum"]
+    assert set(evaluate) == {"constant", "skyhook", "guard", "policy", "onnx", *AGENTS}
+    sweep = schemas.load("sweep-results")
+    metrics = [n["enum"] for n in _nodes(sweep) if "worst_margin" in n.get("enum", [])]
+    assert metrics and all(set(m) == set(METRICS) for m in metrics)
+
+
+def _nodes(doc):
+    """Every mapping inside a JSON document."""
+    if isinstance(doc, dict):
+        yield doc
+        for v in doc.values():
+            yield from _nodes(v)
+    elif isinstance(doc, list):
+        for v in doc:
+            yield from _nodes(v)
 
 
 @pytest.fixture(scope="module")
