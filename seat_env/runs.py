@@ -45,7 +45,8 @@ SI_LIMITS = {"x_rel": 0.5, "a_base": 500.0, "a_seat": 500.0, "u": 100.0, "i": 50
              "f_damper": 1.0e5, "v_rel": 20.0, "v_abs": 20.0}
 #: RMS of a_seat above this frequency, relative to its RMS below, beyond which a run is "noisy".
 NOISE_SPLIT_HZ, NOISE_RATIO = 40.0, 0.25
-#: Peak memory of reading a run, as a multiple of its CSV's size (measured: 2-3x; stated bound).
+#: Peak memory of reading a run, as a multiple of its CSV's size: the bound the estimate uses
+#: (docs/formats/measured-runs.md).
 READ_MEMORY_FACTOR = 4.0
 
 
