@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import InputError
-from ..plant.kernel import tanh_fast
+from ..plant.kernel import TANH_P, TANH_Q, tanh_fast
 
 #: Penetration over which the stops' damping switches on in this copy, m.
 STOP_RAMP_M = 2e-4
@@ -85,9 +85,7 @@ def _ramp(d):
 
 
 # the kernel's rational tanh: tanh_fast(x) = x P(x^2) / Q(x^2) on |x| < 9.5
-_TP = (0.9999998471888644, 0.13339043478426998, 0.0034463317073422867, 1.9822810937261346e-05,
-       1.2312376447611757e-08)
-_TQ = (0.4667231894028693, 0.025688036169656377, 0.00032061228284570575, 7.339873912720377e-07)
+_TP, _TQ = TANH_P, TANH_Q
 
 
 @njit(cache=True, inline="always")

@@ -223,11 +223,12 @@ def new_state(P: np.ndarray, Ts: float) -> np.ndarray:
     return np.zeros(P.shape[:-1] + (STATE.delay_line + ring_length(d, Ts),))
 
 
-# tanh on |x| < 9.5 as a [9/8] rational (|error| < 3.1e-8, i.e. < 2e-6 N of
-# friction force); libm's tanh is the single largest cost of a derivative.
-_TP = (0.9999998471888644, 0.13339043478426998, 0.0034463317073422867,
+#: tanh on |x| < 9.5 as a [9/8] rational, ``x P(x^2) / Q(x^2)`` (|error| < 3.1e-8, i.e. < 2e-6 N
+#: of friction force), in place of libm's tanh inside the derivative: the numerator's and the
+#: denominator's coefficients (``Q`` without its leading 1); the adjoint differentiates the same.
+TANH_P = (0.9999998471888644, 0.13339043478426998, 0.0034463317073422867,
        1.9822810937261346e-05, 1.2312376447611757e-08)
-_TQ = (0.4667231894028693, 0.025688036169656377, 0.00032061228284570575,
+TANH_Q = (0.4667231894028693, 0.025688036169656377, 0.00032061228284570575,
        7.339873912720377e-07)
 
 
@@ -240,8 +241,8 @@ def tanh_fast(x):
     s = x * x
     s2 = s * s
     # Estrin's scheme: shorter dependency chains than Horner's (the kernel is latency-bound)
-    num = (_TP[0] + s * _TP[1]) + s2 * ((_TP[2] + s * _TP[3]) + s2 * _TP[4])
-    den = (1.0 + s * _TQ[0]) + s2 * ((_TQ[1] + s * _TQ[2]) + s2 * _TQ[3])
+    num = (TANH_P[0] + s * TANH_P[1]) + s2 * ((TANH_P[2] + s * TANH_P[3]) + s2 * TANH_P[4])
+    den = (1.0 + s * TANH_Q[0]) + s2 * ((TANH_Q[1] + s * TANH_Q[2]) + s2 * TANH_Q[3])
     r = x * num / den
     return min(1.0, max(-1.0, r))
 
