@@ -3,21 +3,20 @@ measured vs model vs baseline force."""
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..atomic import atomic_write
+from ..atomic import atomic_write, write_json
 from .data import DamperRecord
 
 
 def write_result_json(path: str | os.PathLike, result: dict[str, Any]) -> None:
     """The result as JSON, its private keys (``_traces``) left out."""
     data = {k: v for k, v in result.items() if not k.startswith("_")}
-    atomic_write(Path(path), lambda fh: (json.dump(data, fh, indent=2), fh.write("\n")))
+    write_json(Path(path), data)
 
 
 def plot_fit(path: str | os.PathLike, rec: DamperRecord, result: dict[str, Any], window_s: float = 0.5) -> None:

@@ -9,6 +9,7 @@ from seat_env.registration import EPISODE_S
 from seat_env.sensors import OBS
 
 from .algorithm import Algorithm
+from .config import EVAL_DEFAULTS
 
 #: Sample rate of the env when the config does not set one, Hz.
 SAMPLE_HZ = 1000.0
@@ -23,12 +24,12 @@ def training_bytes(algo: Algorithm, cfg: dict, n_envs: int) -> tuple[float, str]
     """Bytes a run of ``cfg`` with ``n_envs`` sub-envs allocates, and what they are.
     Raises TypeError or ValueError on a config value the env or SB3 refuses itself."""
     env = dict(cfg.get("env", {}) or {})
-    ev = cfg.get("eval", {}) or {}
+    ev = {**EVAL_DEFAULTS, **(cfg.get("eval", {}) or {})}
     obs_dim = OBS.size * int(cfg.get("frame_stack", 1))
     buffer, what = algo.buffer(cfg.get("hyper", {}) or {}, n_envs, obs_dim)
     vector = n_envs * _episode_samples(env) * VECTOR_BYTES_PER_SAMPLE
-    n_eval = len(ev.get("loads", [55.0, 90.0])) * len(ev.get("rms", [1.02, 1.36, 1.91]))
-    monitor = n_eval * _episode_samples(env, float(ev.get("duration_s", 30.0))) * VECTOR_BYTES_PER_SAMPLE
+    n_eval = len(ev["loads"]) * len(ev["rms"])
+    monitor = n_eval * _episode_samples(env, float(ev["duration_s"])) * VECTOR_BYTES_PER_SAMPLE
     parts = (f"{n_envs} envs x {float(env.get('episode_s', EPISODE_S)):g} s episodes ({format_size(vector)}), "
              f"the {algo.name.upper()} buffer of {what} ({format_size(buffer)}) and {n_eval} monitoring "
              f"episodes ({format_size(monitor)})")

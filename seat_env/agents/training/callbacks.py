@@ -10,13 +10,11 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from ...progress import Progress
+from .config import EVAL_DEFAULTS
 from .interrupt import StopOnSignal
 from .monitor import evaluate_policy_batch
 from .saving import save_policy
 
-#: Defaults of the ``eval`` section of a training config.
-EVAL_DEFAULTS = {"every_steps": 100_000, "loads": [55.0, 90.0], "rms": [1.02, 1.36, 1.91], "duration_s": 30.0,
-                 "seed": 90001}
 
 
 def _next_multiple(steps: int, every: int) -> int:

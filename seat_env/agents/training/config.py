@@ -21,6 +21,9 @@ TOP_KEYS = ("algo", "total_timesteps", "n_envs", "seed", "torch_threads", "env_t
             "policy_kwargs", "policy_init_action", "rescale_actions", "obs_scale", "frame_stack", "env", "hyper",
             "eval", "checkpoint_every", "checkpoint_every_s", "action_noise_std", "trainer")
 EVAL_KEYS = ("every_steps", "loads", "rms", "duration_s", "seed")
+#: Defaults of the ``eval`` section of a training config.
+EVAL_DEFAULTS = {"every_steps": 100_000, "loads": [55.0, 90.0], "rms": [1.02, 1.36, 1.91], "duration_s": 30.0,
+                 "seed": 90001}
 #: Sections whose keys are checked (the others are free-form below the top level).
 SECTIONS = ("env", "hyper", "eval", "policy_kwargs")
 #: Arguments of an SB3 class that a config never sets.
