@@ -19,7 +19,7 @@ import sys
 import tempfile
 import threading
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping, Sequence
 
 from .errors import InputError
 
@@ -86,6 +86,26 @@ def check_target(path: str | os.PathLike | None, option: str, folder: bool = Fal
     except OSError as exc:
         raise InputError(f"{path}: {option}: cannot write in {anc} ({exc.strerror})") from None
     return p
+
+
+def check_apart(outputs: Mapping[str, str | os.PathLike | None], inputs: Sequence[str | os.PathLike | None]) -> None:
+    """Refuse, before any work, an output (``{option: path}``) that is one of the ``inputs``
+    (files or folders), lies inside an input folder, or is another output: a write must
+    never replace or add to what the command reads."""
+    ins = [Path(os.path.realpath(p)) for p in inputs if p is not None and Path(p).exists()]
+    seen: dict[Path, str] = {}
+    for option, path in outputs.items():
+        if path is None or is_direct(path):
+            continue
+        target = Path(os.path.realpath(path))
+        for i in ins:
+            if target == i:
+                raise InputError(f"{path}: {option} would replace the input {i}")
+            if i.is_dir() and i in target.parents:
+                raise InputError(f"{path}: {option} would write into the input folder {i}")
+        if target in seen:
+            raise InputError(f"{path}: {option} and {seen[target]} name the same file")
+        seen[target] = option
 
 
 def temp_beside(final: Path, mode: int | None = None) -> tuple[int, str]:

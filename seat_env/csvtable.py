@@ -195,6 +195,21 @@ def _load(path: Path, compressed: bool, skip: int, usecols: list[int] | None) ->
                           quotechar='"', dtype=float)
 
 
+def _check_length(table: Table, no: int, body: str, cells: list, fail) -> None:
+    header = table.header
+    if len(cells) != len(header):
+        # a decimal comma splits one value in two: more values than columns, digits either side
+        hint = " (a decimal comma?)" if len(cells) > len(header) and re.search(r"\d,\d", body) else ""
+        fail(f"{table.path}: line {no}: {len(cells)} values for {len(header)} columns{hint}")
+
+
+def check_row_lengths(table: Table, fail) -> None:
+    """Refuse the first row whose number of values is not the header's (NumPy reading a
+    subset of the columns does not see it, and the row's values would shift)."""
+    for no, body in table.rows():
+        _check_length(table, no, body, body.split(","), fail)
+
+
 def locate_bad_cell(table: Table, columns: Sequence[str], fail) -> None:
     """Refuse the first row with a wrong number of values, an empty cell or a cell
     that is not a number (among ``columns``)."""
@@ -202,10 +217,7 @@ def locate_bad_cell(table: Table, columns: Sequence[str], fail) -> None:
     idx = [header.index(c) for c in columns]
     for no, body in table.rows():
         cells = body.split(",")
-        if len(cells) != len(header):
-            # a decimal comma splits one value in two: more values than columns, digits either side
-            hint = " (a decimal comma?)" if len(cells) > len(header) and re.search(r"\d,\d", body) else ""
-            fail(f"{table.path}: line {no}: {len(cells)} values for {len(header)} columns{hint}")
+        _check_length(table, no, body, cells, fail)
         for name, j in zip(columns, idx):
             cell = unquote(cells[j])
             if not cell:
@@ -275,5 +287,7 @@ def read_table(path: str | Path, memory: MemoryCheck,
         fail(f"{p}: no data rows below the header")
     if table.data.shape[1] != len(wanted):
         locate_bad_cell(table, wanted, fail)
+    if usecols is not None:
+        check_row_lengths(table, fail)
     check_finite(table, fail)
     return table

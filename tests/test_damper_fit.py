@@ -309,3 +309,14 @@ def test_the_fit_estimates_its_memory_from_the_samples(monkeypatch):
     monkeypatch.setenv("SEAT_ENV_MEMORY_BUDGET", "1M")
     with pytest.raises(InputError, match=r"fit-damper: rec.csv \(2000 samples\) needs about 2.4 MB .*budget"):
         DF.fit_record(rec, quick=True)
+
+
+def test_refuses_a_row_with_a_value_missing_or_extra(small, tmp_path):
+    """A row of the wrong length would shift its values into other columns: refused even
+    where the columns read are all present in it."""
+    f = small()
+    lines = f.read_text().splitlines()
+    n = len(lines[0].split(","))
+    lines[10] = lines[10] + ",0.0"
+    f.write_text("\n".join(lines) + "\n")
+    _refused(tmp_path, f, rf"line 11: {n + 1} values for {n} columns")

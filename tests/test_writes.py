@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from seat_env.atomic import atomic_write, write_json
-from seat_env.errors import RunFormatError
+from seat_env.errors import InputError, RunFormatError
 from seat_env.runs import MeasuredRun, read_run, write_run
 
 pytestmark = pytest.mark.filterwarnings("ignore::seat_env.runs.RunWarning")
@@ -196,3 +196,33 @@ def test_two_writers_never_mix_halves(tmp_path):
     run = read_run(tmp_path / "r")
     assert run.meta["notes"] == f"w{float(run.extra['tag'][0]):g}"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.csv", "r.json"]
+
+
+def test_an_output_never_replaces_or_adds_to_an_input(tmp_path):
+    from seat_env.atomic import check_apart
+
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    (runs / "r1.csv").write_text("t\n")
+    table = tmp_path / "t.csv"
+    table.write_text("x\n")
+    with pytest.raises(InputError, match=r"--json would write into the input folder"):
+        check_apart({"--json": runs / "d.json"}, [runs])
+    with pytest.raises(InputError, match=r"--json would replace the input"):
+        check_apart({"--json": table}, [table])
+    with pytest.raises(InputError, match=r"--export-plant and --json name the same file"):
+        check_apart({"--json": tmp_path / "a", "--export-plant": tmp_path / "a"}, [runs])
+    check_apart({"--json": tmp_path / "d.json", "--report": tmp_path / "rep", "--out": "/dev/stdout"}, [runs, None])
+
+
+def test_diagnose_refuses_its_json_inside_the_runs_folder(tmp_path, capsys):
+    from seat_env.cli import main
+
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    (runs / "r1.csv").write_text("t\n")
+    (runs / "r1.json").write_text("{}")
+    assert main(["diagnose", str(runs), "--json", str(runs / "r1.json"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "would write into the input folder" in err[0]
+    assert (runs / "r1.json").read_text() == "{}"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..atomic import check_target
+from ..atomic import check_apart, check_target
 from ..errors import InputError
 from ..damper.fit import MODELS
 from . import options as o
@@ -59,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
     json_out, plot_out = g("json"), g("plot")
     check_target(json_out, "--json")
     check_target(plot_out, "--plot")
+    check_apart({"--json": json_out, "--plot": plot_out}, [g("file")])
     if plot_out is not None and not str(plot_out).lower().endswith(".png"):
         raise InputError(f"{plot_out}: --plot writes PNG; name the file *.png")
     holdout = g("holdout", 0.3)

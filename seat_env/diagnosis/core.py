@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 from typing import Any, Sequence
 
-from ..atomic import check_target
+from ..atomic import check_apart, check_target
 from ..errors import InputError
 from ..params import PlantParams
 from ..presets import load_params
@@ -62,13 +62,16 @@ def _names(given: Sequence[str] | None, known, what: str) -> list[str] | None:
 
 
 def check_inputs(runs_dir_or_table, holdout, json_out, report_dir, export_plant, sensors, export_sensors,
-                 self_holdout: str, max_components: int) -> str:
+                 self_holdout: str, max_components: int, plant=None) -> str:
     """Refuse bad arguments of :func:`run_diagnosis` before any work; the input's kind
     (``"runs"`` or ``"table"``)."""
     check_target(json_out, "--json")
     check_target(report_dir, "--report", folder=True)
     check_target(export_plant, "--export-plant")
     check_target(export_sensors, "--export-sensors")
+    check_apart({"--json": json_out, "--report": report_dir, "--export-plant": export_plant,
+                 "--export-sensors": export_sensors},
+                [runs_dir_or_table, holdout, sensors, plant if isinstance(plant, (str, Path)) else None])
     kind = source_kind(runs_dir_or_table)
     if kind == "table" and (sensors is not None or export_sensors is not None):
         raise InputError(f"{runs_dir_or_table}: --sensors and --export-sensors need measured runs (a table of "
@@ -108,7 +111,7 @@ def run_diagnosis(runs_dir_or_table, plant: str | PlantParams = "paper", holdout
     where to write the measurement chain the diagnosis fitted (measured runs only)."""
     t_start = time.perf_counter()
     kind = check_inputs(runs_dir_or_table, holdout, json_out, report_dir, export_plant, sensors, export_sensors,
-                        self_holdout, max_components)
+                        self_holdout, max_components, plant)
     nominal = plant if isinstance(plant, PlantParams) else load_params(plant)
     singles = single_candidates(nominal, _names(effects, list(EFFECTS), "effect"),
                                 _names(calibrations, list(CALIBRATION_KEYS), "calibration key"))
