@@ -18,7 +18,7 @@ from gymnasium import spaces
 
 from . import metrics
 from .env_settings import RESET_OPTIONS, EnvSettings, Episode, Range, short_repr
-from .errors import InputError
+from .errors import InputError, UnstablePlantError
 from .excitation import PAPER_BAND_HZ, Excitation
 from .params import PlantParams
 from .plant import kernel as K
@@ -236,7 +236,7 @@ class SeatSuspensionEnv(gym.Env):
             reward, r_wd, r_stop = self.settings.reward(self._stats.tolist(), self._wd_scale)
         self._steps_left -= 1
         if not math.isfinite(reward):
-            raise RuntimeError(f"SeatSuspension-v0: the plant's state became non-finite at t = "
+            raise UnstablePlantError(f"SeatSuspension-v0: the plant's state became non-finite at t = "
                                f"{(self._W[WORKSPACE.sample_index]) * self.settings.Ts:.3f} s (load "
                                f"{self.load_kg:g} kg): the plant's parameters or effects make it unstable")
         if self._history:

@@ -11,3 +11,8 @@ class InputError(SeatEnvError, ValueError):
 
 class RunFormatError(InputError):
     """A measured run that breaks the data contract (spec ``measured-runs.md``)."""
+
+
+class UnstablePlantError(SeatEnvError, RuntimeError):
+    """The plant's state became non-finite: its parameters, effects or excitation make it
+    unstable (a ``RuntimeError`` too, for callers that catch the env's runtime errors)."""

@@ -171,7 +171,8 @@ def _read_sidecar(path: Path) -> dict[str, Any]:
     if path.stat().st_size > 1 << 20:
         _fail(f"{path}: {format_size(path.stat().st_size)} is too large for a sidecar (at most 1 MB)")
     try:
-        meta = json.loads(path.read_text(encoding="utf-8-sig"), parse_constant=_no_constant)
+        meta = json.loads(path.read_text(encoding="utf-8-sig"), parse_constant=_no_constant,
+                          object_pairs_hook=_unique_keys)
     except UnicodeDecodeError:
         _fail(f"{path}: not a text file")
     except json.JSONDecodeError as exc:
@@ -184,12 +185,23 @@ def _read_sidecar(path: Path) -> dict[str, Any]:
     return meta
 
 
+def _unique_keys(pairs: list) -> dict:
+    keys = [k for k, _ in pairs]
+    twice = next((k for k in keys if keys.count(k) > 1), None)
+    if twice is not None:
+        raise ValueError(f"key {twice!r} appears twice in one object")
+    return dict(pairs)
+
+
 def _no_constant(name: str):
     raise ValueError(f"{name} is not a JSON number; numbers must be finite")
 
 
 def _is_number(val: Any) -> bool:
-    return not isinstance(val, bool) and isinstance(val, (int, float)) and math.isfinite(val)
+    try:
+        return not isinstance(val, bool) and isinstance(val, (int, float)) and math.isfinite(val)
+    except OverflowError:  # an integer beyond any float
+        return False
 
 
 def check_meta(meta: Any, where: str) -> None:

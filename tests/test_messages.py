@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from seat_env.env import SeatSuspensionEnv
-from seat_env.errors import InputError
+from seat_env.errors import InputError, UnstablePlantError
 
 
 
@@ -44,6 +44,17 @@ def test_non_finite_plant_is_named_in_one_short_line(paper):
             env.step([0.0])
     msg = str(exc.value)
     assert "became non-finite at t = " in msg and len(msg) < 200 and "\n" not in msg
+    assert isinstance(exc.value, UnstablePlantError)          # the command line's one-line error
+
+
+def test_evaluate_on_an_unstable_plant_is_one_line_and_writes_nothing(tmp_path, capsys):
+    from seat_env.cli import main
+
+    out = tmp_path / "e.json"
+    assert main(["evaluate", "--agent", "skyhook", "--load", "55", "--rms", "1000", "--duration", "3", "--seed", "1",
+                 "--json", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "became non-finite" in err[0] and not out.exists()
 
 
 def test_env_effects_outside_the_catalogue(paper):

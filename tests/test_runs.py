@@ -119,6 +119,7 @@ BAD_JSON = {
     "negative load": ({"load_kg": -3, "controller": {"type": "constant", "u": 0}}, "load_kg"),
     "NaN anywhere": ({"load_kg": 55, "controller": {"type": "constant", "u": 0}, "excitation": {"rms_ms2": float("nan")}},
                      "NaN is not a JSON number"),
+    "load beyond any float": ({"load_kg": 10 ** 400, "controller": {"type": "constant", "u": 0}}, "load_kg"),
     "notes not text": ({"load_kg": 55, "controller": {"type": "constant", "u": 0}, "notes": 5}, "'notes' must be a string"),
 }
 
@@ -129,6 +130,13 @@ def test_bad_sidecar_is_refused(good_run, tmp_path, case):
     stem = copy_run(good_run, tmp_path)
     (tmp_path / "r1.json").write_text(json.dumps(meta))
     with pytest.raises(RunFormatError, match=needle):
+        read_run(stem)
+
+
+def test_a_key_given_twice_in_the_sidecar_is_refused(good_run, tmp_path):
+    stem = copy_run(good_run, tmp_path)
+    (tmp_path / "r1.json").write_text('{"load_kg": 55, "load_kg": 60, "controller": {"type": "constant", "u": 0}}')
+    with pytest.raises(RunFormatError, match="key 'load_kg' appears twice"):
         read_run(stem)
 
 

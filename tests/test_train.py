@@ -157,3 +157,33 @@ def test_the_config_chooses_the_trainer(tmp_path):
     with pytest.raises(InputError, match="trainer 'fast' is unknown .*use sb3"):
         train("ppo", overrides=["trainer=fast"], logdir=str(tmp_path / "b"), progress=False)
     assert not (tmp_path / "b").exists()
+
+
+CONFIG_FAULTS = [
+    ("eval:\n  every_steps: 0\n", "eval.every_steps must be a whole number >= 1, got 0"),
+    ("eval:\n  rms: [1.02, abc]\n", "eval.rms must be a positive number, got 'abc'"),
+    ("hyper:\n  gamma: 1.5\n", r"hyper.gamma must be in \(0, 1\], got 1.5"),
+    ("obs_scale: [1, 2]\n", "obs_scale must list 6 numbers"),
+    ("obs_scale: [2.0, 2.0, 0.0, 0.1, 0.1, 10.0]\n", "obs_scale must be a positive number, got 0.0"),
+    ("env:\n  stop_penalti: 1.0\n", r"unknown key 'env.stop_penalti' \(nearest: stop_penalty"),
+    ("n_envz: 8\n", r"unknown key 'n_envz' \(nearest: n_envs"),
+    ("checkpoint_every: -5\n", "checkpoint_every must be a whole number >= 1, got -5"),
+]
+
+
+@pytest.mark.parametrize("change, needle", CONFIG_FAULTS)
+def test_a_config_file_is_checked_whole_before_training(tmp_path, change, needle):
+    """A wrong value or key in the config file is one line naming the file and the key, before
+    anything is built (no log folder)."""
+    import yaml
+
+    from seat_env.agents.training import load_train_config
+
+    cfg = load_train_config("ppo")
+    for key, value in yaml.safe_load(change).items():
+        cfg[key] = {**cfg[key], **value} if isinstance(value, dict) and isinstance(cfg.get(key), dict) else value
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    with pytest.raises(InputError, match=needle) as exc:
+        load_train_config("ppo", str(path))
+    assert str(path) in str(exc.value) and "\n" not in str(exc.value)

@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import difflib
 import inspect
+import math
 from typing import Sequence
 
 from seat_env.config import load_config, merge, parse_overrides
 from seat_env.errors import InputError
 from seat_env.randomize import flatten_spec
+from seat_env.sensors import OBS
 
 from .algorithms import ALGOS, algorithm
 
@@ -81,7 +83,69 @@ def load_train_config(algo: str, config: str | None = None, overrides: Sequence[
     env = cfg.get("env")
     if isinstance(env, dict) and isinstance(env.get("randomize"), dict):
         env["randomize"] = flatten_spec(env["randomize"])  # as drawn: one key per parameter
+    source = config or algo
     if cfg.get("algo", algo) != algo:
-        raise InputError(f"config is for {cfg.get('algo')!r}, not {algo!r}")
+        raise InputError(f"{source}: config is for {cfg.get('algo')!r}, not {algo!r}")
     cfg["algo"] = algo
+    check_config_keys(cfg, algo, source)
+    check_config_values(cfg, source)
     return cfg
+
+
+def check_config_keys(cfg: dict, algo: str, source: str) -> None:
+    """Refuse a key of the config file (top level, ``env``, ``eval``) that training does not
+    know, naming the nearest valid keys, as ``--set`` does."""
+    for section, valid in ((None, set(TOP_KEYS)), ("env", _valid_keys("env", algo, {})),
+                           ("eval", set(EVAL_KEYS))):
+        part = cfg if section is None else cfg.get(section)
+        if not isinstance(part, dict):
+            continue
+        for key in part:
+            if key not in valid:
+                near = difflib.get_close_matches(str(key), sorted(valid), n=3, cutoff=0.5)
+                hint = f"nearest: {', '.join(near)}" if near else f"valid: {', '.join(sorted(valid))}"
+                where = f"{section}.{key}" if section else str(key)
+                raise InputError(f"{source}: unknown key {where!r} ({hint})")
+
+
+def _whole(value, name: str, source: str, low: int = 1) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise InputError(f"{source}: {name} must be a whole number >= {low}, got {value!r}")
+
+
+def _positive(value, name: str, source: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise InputError(f"{source}: {name} must be a positive number, got {value!r}")
+
+
+def check_config_values(cfg: dict, source: str) -> None:
+    """Refuse, before anything is built, the settings that would fail (or misbehave) later:
+    counts, intervals, the evaluation's points, the observation scale, PPO's discounts."""
+    for key in ("total_timesteps", "n_envs", "checkpoint_every", "frame_stack"):
+        if key in cfg:
+            _whole(cfg[key], key, source)
+    if "checkpoint_every_s" in cfg:
+        _positive(cfg["checkpoint_every_s"], "checkpoint_every_s", source)
+    ev = cfg.get("eval") or {}
+    if not isinstance(ev, dict):
+        raise InputError(f"{source}: eval must be a mapping")
+    if "every_steps" in ev:
+        _whole(ev["every_steps"], "eval.every_steps", source)
+    for key in ("loads", "rms"):
+        values = ev.get(key, EVAL_DEFAULTS[key])
+        if not isinstance(values, list) or not values:
+            raise InputError(f"{source}: eval.{key} must be a non-empty list of numbers, got {values!r}")
+        for v in values:
+            _positive(v, f"eval.{key}", source)
+    if "duration_s" in ev:
+        _positive(ev["duration_s"], "eval.duration_s", source)
+    scale = cfg.get("obs_scale")
+    if scale is not None:
+        if not isinstance(scale, list) or len(scale) != OBS.size:
+            raise InputError(f"{source}: obs_scale must list {OBS.size} numbers ({', '.join(OBS.names)}), got {scale!r}")
+        for v in scale:
+            _positive(v, "obs_scale", source)
+    hyper = cfg.get("hyper") or {}
+    for key in ("gamma", "gae_lambda"):
+        if key in hyper and not (isinstance(hyper[key], (int, float)) and 0.0 < hyper[key] <= 1.0):
+            raise InputError(f"{source}: hyper.{key} must be in (0, 1], got {hyper[key]!r}")
