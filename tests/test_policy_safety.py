@@ -150,3 +150,19 @@ def test_resuming_a_run_never_runs_code_from_its_checkpoint(crafted, tmp_path, c
         assert not marker.exists()
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "cannot resume" in err[0], err
+
+
+@pytest.mark.parametrize("change, needle", [
+    ({"frame_stack": "x"}, "frame_stack must be a whole number >= 1, got 'x'"),
+    ({"obs_scale": [1, 2]}, r"obs_scale must list 6 positive numbers, got \[1, 2\]"),
+    ({"u_min": 10.0, "u_max": 0.0}, r"u_max \(0 V\) must be above u_min \(10 V\)"),
+])
+def test_metadata_of_the_wrong_kind_is_one_line(tmp_path, change, needle):
+    from seat_env.agents.policy import PolicyAgent
+    from seat_env.errors import InputError
+
+    meta = {**json.loads(zipfile.ZipFile(BEST).read("seat_env.json")), **change}
+    bad = tmp_path / "bad.zip"
+    _rewrite(BEST, bad, {"seat_env.json": json.dumps(meta).encode()})
+    with pytest.raises(InputError, match=needle):
+        PolicyAgent.load(bad)

@@ -19,7 +19,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--out", help="YAML to write (default: print only)")
     o.add_seeds(p, help="calibration seeds (default 11-18)")
     o.add_duration(p, None, default=120.0)
-    p.add_argument("--maxiter", type=int, default=600, help="objective evaluations")
+    p.add_argument("--maxiter", type=o.whole(1), default=600, help="objective evaluations (>= 1)")
     o.add_quiet(p)
     p.set_defaults(func=run, memory_hint=HINT)
     return p

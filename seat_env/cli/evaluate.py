@@ -32,9 +32,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def check_agent_options(a: argparse.Namespace) -> None:
+def check_agent_options(a: argparse.Namespace, model=None) -> None:
     if a.agent != "constant" and a.u is not None:
         raise InputError("--u applies to --agent constant only")
+    if model is not None and a.u is not None and not model.u_min <= a.u <= model.u_max:
+        raise InputError(f"--u {a.u:g} V is outside the plant's driver range {model.u_min:g}-{model.u_max:g} V")
     if a.agent not in ("skyhook", "guard") and a.g_sky is not None:
         raise InputError("--g-sky applies to --agent skyhook or guard only")
 
@@ -51,7 +53,7 @@ def run(a: argparse.Namespace) -> int:
     check_effect_ranges(apply_effects(model, effects), "--effect", a.allow_out_of_range)
     o.check_samples(a.duration * 1000.0 * len(a.rms), f"evaluate: --duration {a.duration:g} s x {len(a.rms)} --rms",
                     HINT)
-    check_agent_options(a)
+    check_agent_options(a, model)
     agent = load_agent(a.agent, model, u=a.u, g_sky=a.g_sky, x_guard=a.x_guard)
     rows = evaluate(agent, a.load, a.rms, a.duration, a.seed, plant=model, effects=effects)
     result = {"agent": agent.describe(), "load_kg": a.load, "duration_s": a.duration, "seed": a.seed,

@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from ..policy import load_weights, model_description, read_metadata, write_metadata
+from ..policy import check_input_settings, load_weights, model_description, read_metadata, write_metadata
 
 
 def policy_metadata(cfg: dict, vec, timesteps: int, seed: int) -> dict[str, Any]:
@@ -35,5 +35,6 @@ def load_policy_weights(model, path: str | Path, frame_stack: int = 1) -> None:
     network of the seat-env policy zip ``path`` (tensors only); a policy of a
     shorter frame stack starts the longer one as itself (``policy.widen_frames``)."""
     meta = read_metadata(path)
+    check_input_settings(meta, path)
     load_weights(model, path, mismatch="does not fit the training config's network",
                  frames=(int(meta.get("frame_stack", 1)), int(frame_stack)))
