@@ -413,6 +413,11 @@ def test_refuses_bad_tables(tmp_path, capsys):
         "notrows.yaml": ("foo: 1\n", "rows"),
         "yctrl.yaml": ("- {load_kg: 90, controller: lqr, rms_ms2: 1.0, tfe: 0.9, s_tx_mm: 20}\n", "row 1"),
         "u.yaml": ("- {load_kg: 90, controller: skyhook, rms_ms2: 1.0, tfe: 0.9, s_tx_mm: 20, u: 2}\n", "'u'"),
+        "typo.yaml": ("- {load_kg: 90, controller: constant, rms_ms2: 1.0, tfe: 0.9, s_tx_mm: 20, U: 2}\n",
+                      "row 1: unknown column 'U'"),
+        "twice.yaml": ("- {load_kg: 55, load_kg: 90, controller: skyhook, rms_ms2: 1.0, tfe: 0.9, s_tx_mm: 20}\n",
+                       "appears twice"),
+        "typo.csv": ("load_kg,controller,rms_ms2,tfe,s_tx_mm,sxt\n55,skyhook,1.02,1.0,14,1\n", "unknown column 'sxt'"),
     }
     for name, (text, msg) in cases.items():
         p = tmp_path / name

@@ -69,9 +69,6 @@ def check_inputs(runs_dir_or_table, holdout, json_out, report_dir, export_plant,
     check_target(report_dir, "--report", folder=True)
     check_target(export_plant, "--export-plant")
     check_target(export_sensors, "--export-sensors")
-    check_apart({"--json": json_out, "--report": report_dir, "--export-plant": export_plant,
-                 "--export-sensors": export_sensors},
-                [runs_dir_or_table, holdout, sensors, plant if isinstance(plant, (str, Path)) else None])
     kind = source_kind(runs_dir_or_table)
     if kind == "table" and (sensors is not None or export_sensors is not None):
         raise InputError(f"{runs_dir_or_table}: --sensors and --export-sensors need measured runs (a table of "
@@ -91,6 +88,9 @@ def check_inputs(runs_dir_or_table, holdout, json_out, report_dir, export_plant,
         raise InputError(f"self_holdout must be 'split' or 'loro', got {self_holdout!r}")
     if not (isinstance(max_components, int) and 1 <= max_components <= MAX_COMPONENTS):
         raise InputError(f"max_components must be 1 to {MAX_COMPONENTS}, got {max_components!r}")
+    check_apart({"--json": json_out, "--report": report_dir, "--export-plant": export_plant,
+                 "--export-sensors": export_sensors},
+                [runs_dir_or_table, holdout, sensors, plant if isinstance(plant, (str, Path)) else None])
     return kind
 
 

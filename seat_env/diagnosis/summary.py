@@ -60,6 +60,8 @@ from . import gap, noise, where
 from .search import Score, Thresholds
 
 COLUMNS = ("load_kg", "controller", "rms_ms2", "tfe", "s_tx_mm")
+#: The optional columns: a constant row's voltage and a row's name.
+OPTIONAL_COLUMNS = ("u", "name")
 CONTROLLERS = ("constant", "skyhook")
 #: Excitation seeds of the model's criteria (the tool's own: not the benchmark's 101-105, not the
 #: calibration's 11-18); every model is simulated on the same seeds (common random numbers).
@@ -168,6 +170,7 @@ def _csv_rows(p: Path, text: str):
     missing = [c for c in COLUMNS if c not in header]
     if missing:
         raise InputError(f"{p}: line 1: missing column {missing[0]!r} (need {', '.join(COLUMNS)})")
+    _known_columns(p, "line 1", header)
     rows, line_nos = [], []
     for k, cells in enumerate(reader, start=2):
         if not any(c.strip() for c in cells):
@@ -179,13 +182,16 @@ def _csv_rows(p: Path, text: str):
     return rows, (lambda i: f"line {line_nos[i]}")
 
 
-def _yaml_rows(p: Path, text: str):
-    import yaml
+def _known_columns(p: Path, loc: str, names) -> None:
+    unknown = [str(n) for n in names if n not in COLUMNS + OPTIONAL_COLUMNS]
+    if unknown:
+        raise InputError(f"{p}: {loc}: unknown column {unknown[0]!r} (columns: {', '.join(COLUMNS + OPTIONAL_COLUMNS)})")
 
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise InputError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+
+def _yaml_rows(p: Path, text: str):
+    from ..config import read_yaml
+
+    data = read_yaml(p)                      # safe loading; a key given twice is refused
     if isinstance(data, dict):
         if "rows" not in data:
             raise InputError(f"{p}: expected a list of rows or a mapping with 'rows'")
@@ -195,6 +201,7 @@ def _yaml_rows(p: Path, text: str):
     for i, r in enumerate(data):
         if not isinstance(r, dict):
             raise InputError(f"{p}: row {i + 1}: expected a mapping of {', '.join(COLUMNS)}")
+        _known_columns(p, f"row {i + 1}", r)
     return data, (lambda i: f"row {i + 1}")
 
 
