@@ -185,6 +185,24 @@ def _read_sidecar(path: Path) -> dict[str, Any]:
     return meta
 
 
+def _check_excitation(exc: Any, where: str) -> None:
+    """The sidecar's optional ``excitation`` object, its fields of the types the schema gives."""
+    if exc is None:
+        return
+    if not isinstance(exc, dict):
+        _fail(f"{where}: field 'excitation' must be an object")
+    if "kind" in exc and not isinstance(exc["kind"], str):
+        _fail(f"{where}: excitation field 'kind' must be a string, got {_show(exc['kind'])}")
+    if "rms_ms2" in exc and not _is_number(exc["rms_ms2"]):
+        _fail(f"{where}: excitation field 'rms_ms2' must be a finite number, got {_show(exc['rms_ms2'])}")
+    band = exc.get("band_hz")
+    if band is not None and not (isinstance(band, list) and len(band) == 2 and all(_is_number(b) for b in band)):
+        _fail(f"{where}: excitation field 'band_hz' must be two numbers [low, high] in Hz, got {_show(band)}")
+    seed = exc.get("seed")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        _fail(f"{where}: excitation field 'seed' must be a whole number >= 0, got {_show(seed)}")
+
+
 def _unique_keys(pairs: list) -> dict:
     keys = [k for k, _ in pairs]
     twice = next((k for k in keys if keys.count(k) > 1), None)
@@ -232,9 +250,9 @@ def check_meta(meta: Any, where: str) -> None:
         _fail(f"{where}: controller field 'u_max' ({ctrl['u_max']:g}) is below 'u_min' ({ctrl['u_min']:g})")
     if kind == "other" and not isinstance(ctrl.get("name"), str):
         _fail(f"{where}: controller 'other' needs a 'name' string")
-    exc = meta.get("excitation")
-    if exc is not None and not isinstance(exc, dict):
-        _fail(f"{where}: field 'excitation' must be an object")
+    if "g_sky" in ctrl and ctrl["g_sky"] < 0:
+        _fail(f"{where}: controller field 'g_sky' must be >= 0 V s/m, got {_show(ctrl['g_sky'])}")
+    _check_excitation(meta.get("excitation"), where)
     if "notes" in meta and not isinstance(meta["notes"], str):
         _fail(f"{where}: field 'notes' must be a string, got {_show(meta['notes'])}")
 

@@ -120,6 +120,9 @@ BAD_JSON = {
     "NaN anywhere": ({"load_kg": 55, "controller": {"type": "constant", "u": 0}, "excitation": {"rms_ms2": float("nan")}},
                      "NaN is not a JSON number"),
     "load beyond any float": ({"load_kg": 10 ** 400, "controller": {"type": "constant", "u": 0}}, "load_kg"),
+    "excitation rms not a number": ({"load_kg": 55, "controller": {"type": "constant", "u": 0},
+                                     "excitation": {"rms_ms2": "x"}}, "excitation field 'rms_ms2'"),
+    "negative sky-hook gain": ({"load_kg": 55, "controller": {"type": "skyhook", "g_sky": -10}}, "'g_sky' must be >= 0"),
     "notes not text": ({"load_kg": 55, "controller": {"type": "constant", "u": 0}, "notes": 5}, "'notes' must be a string"),
 }
 
