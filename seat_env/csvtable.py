@@ -197,6 +197,8 @@ def _load(path: Path, compressed: bool, skip: int, usecols: list[int] | None) ->
 
 def _check_length(table: Table, no: int, body: str, cells: list, fail) -> None:
     header = table.header
+    if "\x00" in body:  # past the first block, which the header's reading checks
+        fail(f"{table.path}: line {no}: not a text file (it holds NUL bytes)")
     if len(cells) != len(header):
         # a decimal comma splits one value in two: more values than columns, digits either side
         hint = " (a decimal comma?)" if len(cells) > len(header) and re.search(r"\d,\d", body) else ""

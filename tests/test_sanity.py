@@ -159,6 +159,12 @@ def test_a_decimal_comma_is_named(runs_dir, tmp_path):
         read_run(_write_text_run(tmp_path, runs_dir, fn))
 
 
+def test_nul_bytes_past_the_first_block_are_named(runs_dir, tmp_path):
+    stem = _write_text_run(tmp_path, runs_dir, lambda lines: lines + ["\x00\x00\x00"])
+    with pytest.raises(RunFormatError, match=r"line \d+: not a text file \(it holds NUL bytes\)"):
+        read_run(stem)
+
+
 def test_line_numbers_count_blank_and_comment_lines(runs_dir, tmp_path):
     def fn(lines):
         cells = lines[50].split(",")
