@@ -274,6 +274,17 @@ class SensorChain:
     def is_ideal(self) -> bool:
         return all(getattr(self, c).is_ideal for c in CHANNELS)
 
+    def check_rate(self, fs: float, source: str) -> None:
+        """Refuse, naming ``source`` and the channel, a filter corner the sample rate ``fs``
+        cannot hold (a corner must lie below 0.45 fs)."""
+        for c in CHANNELS:
+            ch = getattr(self, c)
+            for key in ("highpass_hz", "lowpass_hz"):
+                fc = getattr(ch, key)
+                if fc is not None and not fc < 0.45 * fs:
+                    raise InputError(f"{source}: {c}.{key}: {fc:g} Hz is not below 0.45 x the run's sample "
+                                     f"rate ({fs:g} Hz)")
+
     def faulty(self) -> list[str]:
         """Channels whose chain is not ideal, in :data:`CHANNELS` order."""
         return [c for c in CHANNELS if not getattr(self, c).is_ideal]

@@ -104,6 +104,9 @@ def test_bad_sensors_files_are_refused_in_one_line(tmp_path, text, needle):
 def test_a_corner_above_the_runs_nyquist_is_refused():
     with pytest.raises(InputError, match="lowpass_hz: 300 Hz is not below 0.45 x"):
         ChannelChain(lowpass_hz=300.0).apply(np.zeros(100), 500.0)
+    with pytest.raises(InputError, match=r"s.yaml: a_seat.lowpass_hz: 300 Hz is not below 0.45 x the run's sample rate"):
+        SensorChain(a_seat=ChannelChain(lowpass_hz=300.0)).check_rate(500.0, "s.yaml")
+    SensorChain(a_seat=ChannelChain(lowpass_hz=300.0)).check_rate(1000.0, "s.yaml")
 
 
 def test_replay_through_a_sensors_file(tmp_path, paper, capsys):

@@ -45,6 +45,8 @@ def run(a: argparse.Namespace) -> int:
         raise InputError(f"{a.out}: --out is the run's own folder; the replay would overwrite {src.name}.csv")
     check_run_name(out, src.name, a.overwrite)
     measured = read_run(a.run)
+    if chain is not None:
+        chain.check_rate(measured.fs, a.sensors)
     o.check_samples(measured.t.size, f"replay of {measured.label()} ({measured.t.size} samples)", HINT)
     if chain is None:
         model = replay(params, measured)

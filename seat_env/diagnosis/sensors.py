@@ -100,6 +100,8 @@ def fit_stage(rds: list, hrds: list | None, folds: list, has_final: bool) -> Sen
 
 def given_stage(chain: SensorChain, path, rds: list, hrds: list | None, folds: list, has_final: bool) -> SensorStage:
     """The chain of a ``--sensors`` file, for every problem (no fit)."""
+    for rd in list(rds) + list(hrds or []):
+        chain.check_rate(rd.fs, str(path))
     held = [_chain_run(rd) for rd in hrds] if hrds is not None else [
         _chain_run(rds[i]) for _, hi in folds for i in hi]
     before = kin.pooled(r.check(IDEAL) for r in held)
