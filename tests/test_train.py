@@ -96,7 +96,7 @@ def test_a_bad_hyperparameter_is_one_line_and_exponents_are_numbers(tmp_path, ca
     code = main(["train", "--algo", "ppo", "--set", "hyper.learning_rate=fast", "--n-envs", "1", "--no-progress",
                  "--logdir", str(tmp_path / "run")])
     err = capsys.readouterr().err.strip().splitlines()
-    assert code == 2 and len(err) == 1 and "learning rate" in err[0], err
+    assert code == 2 and len(err) == 1 and "learning_rate" in err[0], err
     assert not (tmp_path / "run").exists()
 
 

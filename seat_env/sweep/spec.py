@@ -164,6 +164,12 @@ def check_spec(spec: dict[str, Any], where: Path | str) -> None:
         if not isinstance(sch, dict) or set(sch) != {"asha"} or not isinstance(sch["asha"] or {}, dict) \
                 or set(sch["asha"] or {}) - {"grace_steps", "reduction_factor"}:
             raise InputError(f"{where}: scheduler must be null or {{asha: {{grace_steps: N, reduction_factor: R}}}}")
+        asha = sch["asha"] or {}
+        grace, factor = asha.get("grace_steps", 1), asha.get("reduction_factor", 2)
+        if isinstance(grace, bool) or not isinstance(grace, int) or grace < 1:
+            raise InputError(f"{where}: scheduler.asha.grace_steps must be a whole number >= 1, got {grace!r}")
+        if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not factor > 1:
+            raise InputError(f"{where}: scheduler.asha.reduction_factor must be a number > 1, got {factor!r}")
 
 
 def check_against_training(spec: dict[str, Any]) -> dict:

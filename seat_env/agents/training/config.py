@@ -146,6 +146,14 @@ def check_config_values(cfg: dict, source: str) -> None:
         for v in scale:
             _positive(v, "obs_scale", source)
     hyper = cfg.get("hyper") or {}
+    if "clip_range" in hyper:
+        _positive(hyper["clip_range"], "hyper.clip_range", source)
+    lr = hyper.get("learning_rate", 0.0)      # 0: the weights stay as they start (a warm start's check)
+    if isinstance(lr, bool) or not isinstance(lr, (int, float)) or not math.isfinite(lr) or lr < 0:
+        raise InputError(f"{source}: hyper.learning_rate must be a number >= 0, got {lr!r}")
+    for key in ("n_steps", "batch_size", "n_epochs"):
+        if key in hyper:
+            _whole(hyper[key], f"hyper.{key}", source)
     for key in ("gamma", "gae_lambda"):
         if key in hyper and not (isinstance(hyper[key], (int, float)) and 0.0 < hyper[key] <= 1.0):
             raise InputError(f"{source}: hyper.{key} must be in (0, 1], got {hyper[key]!r}")
