@@ -73,6 +73,21 @@ def test_resume_needs_a_run_folder(tmp_path):
         train(None, resume=str(tmp_path))
 
 
+@pytest.mark.parametrize("change, needle", [
+    ({"total_timesteps": "x"}, "total_timesteps must be a whole number, got 'x'"),
+    ({"algo": None}, "lacks algo"),
+])
+def test_a_hand_edited_run_file_is_one_line(tmp_path, change, needle):
+    import json
+
+    record = {"algo": "ppo", "name": "r", "total_timesteps": 1000, "n_envs": 2, "seed": 1, "config": {}}
+    record.update(change)
+    record = {k: v for k, v in record.items() if v is not None}
+    (tmp_path / "run.json").write_text(json.dumps(record))
+    with pytest.raises(InputError, match=needle):
+        train(None, resume=str(tmp_path))
+
+
 @pytest.mark.slow
 def test_killed_cli_run_resumes(tmp_path):
     exe = os.path.join(os.path.dirname(sys.executable), "seat-env")

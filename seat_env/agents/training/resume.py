@@ -38,8 +38,19 @@ def read_run_file(run_dir: Path) -> dict[str, Any]:
         raise InputError(f"{run_dir}: no {RUN_FILE}; not a run folder of seat-env train") from None
     except (json.JSONDecodeError, UnicodeDecodeError):
         raise InputError(f"{path}: not valid JSON") from None
-    if not isinstance(saved, dict) or any(k not in saved for k in RUN_KEYS) or saved["algo"] not in ALGOS:
-        raise InputError(f"{path}: lacks {', '.join(RUN_KEYS)}")
+    if not isinstance(saved, dict):
+        raise InputError(f"{path}: must be a JSON object holding {', '.join(RUN_KEYS)}")
+    missing = [k for k in RUN_KEYS if k not in saved]
+    if missing:
+        raise InputError(f"{path}: lacks {', '.join(missing)}")
+    if saved["algo"] not in ALGOS:
+        raise InputError(f"{path}: unknown algorithm {saved['algo']!r} (use {', '.join(ALGOS)})")
+    for key in ("total_timesteps", "n_envs", "seed"):
+        v = saved[key]
+        if isinstance(v, bool) or not isinstance(v, int) or v < (0 if key == "seed" else 1):
+            raise InputError(f"{path}: {key} must be a whole number, got {v!r}")
+    if not isinstance(saved["config"], dict) or not isinstance(saved["name"], str):
+        raise InputError(f"{path}: 'config' must be an object and 'name' a string")
     return saved
 
 
