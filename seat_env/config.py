@@ -35,14 +35,17 @@ def config_path(kind: str, name: str) -> Path:
     raise InputError(f"{name}: no such {kind} config (known: {', '.join(known) or 'none'})")
 
 
-#: A float in exponent form without a dot or an exponent sign (``2.682e5``, ``5e4``, ``1e-3``):
-#: a float in YAML 1.2, a string under PyYAML's YAML 1.1 rules.
-_EXPONENT_FLOAT = r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"
+#: YAML 1.2's numbers (core schema), in place of PyYAML's YAML 1.1 rules: ``2.682e5`` and ``5e4``
+#: are floats (YAML 1.1: strings); ``1:30``, ``449_9`` and ``0x1C2`` are strings, refused where a
+#: number is wanted (YAML 1.1: 90, 4499 and 450); ``012`` is twelve (YAML 1.1: ten).
+_INT_12 = r"^[-+]?[0-9]+$"
+_FLOAT_12 = r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+_INT_TAG, _FLOAT_TAG = "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
 
 
 def _unique_key_loader():
     """PyYAML's SafeLoader, refusing a mapping that holds a key twice (the plain
-    loader keeps the last one silently), and reading ``2.682e5`` as a number, as YAML 1.2 does."""
+    loader keeps the last one silently), with YAML 1.2's numbers (:data:`_INT_12`)."""
     import re
 
     import yaml
@@ -62,8 +65,15 @@ def _unique_key_loader():
                                     f"(first at line {first.start_mark.line + 1})", key_node.start_mark)
             return super().construct_mapping(node, deep=deep)
 
-    UniqueKeyLoader.add_implicit_resolver("tag:yaml.org,2002:float", re.compile(_EXPONENT_FLOAT),
-                                          list("-+0123456789."))
+        def construct_yaml_int(self, node):
+            return int(self.construct_scalar(node))      # decimal: no octal, no separators
+
+    UniqueKeyLoader.yaml_implicit_resolvers = {
+        first: [(tag, rx) for tag, rx in rules if tag not in (_INT_TAG, _FLOAT_TAG)]
+        for first, rules in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+    UniqueKeyLoader.add_constructor(_INT_TAG, UniqueKeyLoader.construct_yaml_int)
+    UniqueKeyLoader.add_implicit_resolver(_INT_TAG, re.compile(_INT_12), list("-+0123456789"))
+    UniqueKeyLoader.add_implicit_resolver(_FLOAT_TAG, re.compile(_FLOAT_12), list("-+0123456789."))
     return UniqueKeyLoader
 
 

@@ -91,6 +91,16 @@ def test_exponent_numbers_without_a_dot_are_numbers(tmp_path):
     assert (p.k_stop, p.c_stop) == (268200.0, 300.0)
 
 
+@pytest.mark.parametrize("value", ["449_9", "1:30", "0x1C2"])
+def test_yaml_1_1_number_forms_are_not_numbers(tmp_path, value):
+    """YAML 1.1 reads these as 4499, 90 and 450; under YAML 1.2 they are text, refused."""
+    save_params(load_params("paper"), tmp_path / "p.yaml")
+    text = re.sub(r"(?m)^k_spring: .*$", f"k_spring: {value}", (tmp_path / "p.yaml").read_text())
+    (tmp_path / "p.yaml").write_text(text)
+    with pytest.raises(InputError, match=rf"plant parameter 'k_spring': expected a number, got '{value}'"):
+        load_params(str(tmp_path / "p.yaml"))
+
+
 def test_presets_load_and_a_saved_file_round_trips(tmp_path):
     for name in ("paper", "passive"):
         p = load_params(name)
