@@ -6,6 +6,7 @@ checkout's ``configs/`` when running from source.
 
 from __future__ import annotations
 
+import math
 import re
 
 from pathlib import Path
@@ -14,6 +15,20 @@ from typing import Any
 from .errors import InputError
 
 _ROOTS = (Path(__file__).resolve().parent / "configs", Path(__file__).resolve().parent.parent / "configs")
+
+
+def is_number(value: Any) -> bool:
+    """A real, finite number (not a bool, not an integer beyond any float): what every numeric
+    setting of a config, a sidecar or a policy's metadata must be."""
+    try:
+        return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+    except OverflowError:
+        return False
+
+
+def is_whole(value: Any, low: int = 0) -> bool:
+    """A whole number (an ``int``, not a bool) of at least ``low``."""
+    return not isinstance(value, bool) and isinstance(value, int) and value >= low
 
 
 def config_dirs(kind: str) -> list[Path]:

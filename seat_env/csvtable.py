@@ -275,7 +275,8 @@ def read_table(path: str | Path, memory: MemoryCheck,
     columns = select(header, header_line) if select is not None else None
     wanted = list(header if columns is None else columns)
     check_unique(p, header_line, header, wanted, fail)
-    usecols = None if columns is None else [header.index(c) for c in wanted]
+    # every column in order: NumPy then checks each row's length itself
+    usecols = None if wanted == header else [header.index(c) for c in wanted]
     table = Table(p, header, wanted, np.empty((0, len(wanted))), header_line, compressed)
     try:
         table.data = _load(p, compressed, header_line, usecols)

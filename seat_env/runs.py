@@ -28,6 +28,7 @@ import numpy as np
 from . import sanity
 from .atomic import temp_beside
 from .csvtable import MemoryCheck, Table, read_table, show
+from .config import is_number, is_whole
 from .errors import RunFormatError
 from .memory import format_size
 
@@ -193,13 +194,13 @@ def _check_excitation(exc: Any, where: str) -> None:
         _fail(f"{where}: field 'excitation' must be an object")
     if "kind" in exc and not isinstance(exc["kind"], str):
         _fail(f"{where}: excitation field 'kind' must be a string, got {_show(exc['kind'])}")
-    if "rms_ms2" in exc and not _is_number(exc["rms_ms2"]):
+    if "rms_ms2" in exc and not is_number(exc["rms_ms2"]):
         _fail(f"{where}: excitation field 'rms_ms2' must be a finite number, got {_show(exc['rms_ms2'])}")
     band = exc.get("band_hz")
-    if band is not None and not (isinstance(band, list) and len(band) == 2 and all(_is_number(b) for b in band)):
+    if band is not None and not (isinstance(band, list) and len(band) == 2 and all(is_number(b) for b in band)):
         _fail(f"{where}: excitation field 'band_hz' must be two numbers [low, high] in Hz, got {_show(band)}")
     seed = exc.get("seed")
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+    if seed is not None and not is_whole(seed):
         _fail(f"{where}: excitation field 'seed' must be a whole number >= 0, got {_show(seed)}")
 
 
@@ -215,13 +216,6 @@ def _no_constant(name: str):
     raise ValueError(f"{name} is not a JSON number; numbers must be finite")
 
 
-def _is_number(val: Any) -> bool:
-    try:
-        return not isinstance(val, bool) and isinstance(val, (int, float)) and math.isfinite(val)
-    except OverflowError:  # an integer beyond any float
-        return False
-
-
 def check_meta(meta: Any, where: str) -> None:
     """Validate a sidecar mapping (spec ``measured-runs.md``, NAME.json)."""
     if not isinstance(meta, dict):
@@ -229,7 +223,7 @@ def check_meta(meta: Any, where: str) -> None:
     if "load_kg" not in meta:
         _fail(f"{where}: missing required field 'load_kg'")
     load = meta["load_kg"]
-    if not _is_number(load) or not 0.0 <= load <= 1000.0:
+    if not is_number(load) or not 0.0 <= load <= 1000.0:
         _fail(f"{where}: field 'load_kg' must be a mass in kg between 0 and 1000, got {_show(load)}")
     if "controller" not in meta:
         _fail(f"{where}: missing required field 'controller'")
@@ -244,7 +238,7 @@ def check_meta(meta: Any, where: str) -> None:
         if key not in ctrl:
             _fail(f"{where}: controller {kind!r} needs field {key!r}")
     for key in ("u", "g_sky", "u_min", "u_max"):
-        if key in ctrl and not _is_number(ctrl[key]):
+        if key in ctrl and not is_number(ctrl[key]):
             _fail(f"{where}: controller field {key!r} must be a finite number, got {_show(ctrl[key])}")
     if "u_min" in ctrl and "u_max" in ctrl and ctrl["u_max"] < ctrl["u_min"]:
         _fail(f"{where}: controller field 'u_max' ({ctrl['u_max']:g}) is below 'u_min' ({ctrl['u_min']:g})")

@@ -11,13 +11,13 @@ SB3's ``data`` member (pickled objects) is never opened.
 from __future__ import annotations
 
 import json
-import math
 import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from seat_env.config import is_number, is_whole
 from seat_env.errors import InputError
 
 from .base import Agent, ResettingEnv
@@ -64,8 +64,7 @@ def model_spec(meta: dict[str, Any], path: str | Path) -> dict[str, Any]:
         raise InputError(f"{path}: {META_NAME} does not describe the network ('model': policy class, "
                          "policy_kwargs, use_sde); the file cannot be loaded without unpickling it")
     for key in ("u_min", "u_max"):
-        if isinstance(meta.get(key), bool) or not isinstance(meta.get(key), (int, float)) \
-                or not math.isfinite(meta[key]):
+        if not is_number(meta.get(key)):
             raise InputError(f"{path}: {META_NAME} lacks the action range ({key})")
     if meta["u_max"] <= meta["u_min"]:
         raise InputError(f"{path}: {META_NAME}: u_max ({meta['u_max']:g} V) must be above u_min ({meta['u_min']:g} V)")
@@ -77,13 +76,12 @@ def check_input_settings(meta: dict[str, Any], path: str | Path) -> None:
     """The policy's input as ``seat_env.json`` states it: ``frame_stack`` a whole number >= 1,
     ``obs_scale`` absent or six positive numbers."""
     fs = meta.get("frame_stack", 1)
-    if isinstance(fs, bool) or not isinstance(fs, int) or fs < 1:
+    if not is_whole(fs, 1):
         raise InputError(f"{path}: {META_NAME}: frame_stack must be a whole number >= 1, got {fs!r}")
     scale = meta.get("obs_scale")
     if scale is None:
         return
-    if not isinstance(scale, list) or len(scale) != OBS.size or not all(
-            not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in scale):
+    if not isinstance(scale, list) or len(scale) != OBS.size or not all(is_number(v) and v > 0 for v in scale):
         raise InputError(f"{path}: {META_NAME}: obs_scale must list {OBS.size} positive numbers, got {scale!r}")
 
 

@@ -35,8 +35,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def check_agent_options(a: argparse.Namespace, model=None) -> None:
     if a.agent != "constant" and a.u is not None:
         raise InputError("--u applies to --agent constant only")
-    if model is not None and a.u is not None and not model.u_min <= a.u <= model.u_max:
-        raise InputError(f"--u {a.u:g} V is outside the plant's driver range {model.u_min:g}-{model.u_max:g} V")
+    if model is not None:
+        o.check_u_in_range(a.u, model)
     if a.agent not in ("skyhook", "guard") and a.g_sky is not None:
         raise InputError("--g-sky applies to --agent skyhook or guard only")
 

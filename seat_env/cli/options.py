@@ -45,6 +45,12 @@ def non_negative(text: str) -> float:
     return _number(text, lambda v: v >= 0, "a number >= 0")
 
 
+def check_u_in_range(u: float | None, params) -> None:
+    """``--u`` (a constant voltage) inside the plant's driver range, or a one-line refusal."""
+    if u is not None and not params.u_min <= u <= params.u_max:
+        raise InputError(f"--u {u:g} V is outside the plant's driver range {params.u_min:g}-{params.u_max:g} V")
+
+
 def finite(text: str) -> float:
     return _number(text, lambda v: v == v, "a finite number")
 

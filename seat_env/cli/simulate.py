@@ -40,9 +40,7 @@ def controller_from(a: argparse.Namespace, params):
     from ..simulate import Controller
 
     if a.controller == "constant":
-        if a.u is not None and not params.u_min <= a.u <= params.u_max:
-            raise InputError(f"--u {a.u:g} V is outside the plant's driver range {params.u_min:g}-"
-                             f"{params.u_max:g} V")
+        o.check_u_in_range(a.u, params)
         return Controller("constant", u=params.u_min if a.u is None else a.u)
     if a.u is not None:
         raise InputError("--u applies to --controller constant only")

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ..benchmark.controllers import FRONT_LOADS, FRONT_RMS, FRONT_SEEDS
-from ..config import config_path, read_yaml
+from ..config import config_path, is_number, is_whole, read_yaml
 from ..errors import InputError
 
 #: Metrics a sweep may optimise (all maximised; margins are the envelope's TFE minus the policy's;
@@ -166,9 +166,9 @@ def check_spec(spec: dict[str, Any], where: Path | str) -> None:
             raise InputError(f"{where}: scheduler must be null or {{asha: {{grace_steps: N, reduction_factor: R}}}}")
         asha = sch["asha"] or {}
         grace, factor = asha.get("grace_steps", 1), asha.get("reduction_factor", 2)
-        if isinstance(grace, bool) or not isinstance(grace, int) or grace < 1:
+        if not is_whole(grace, 1):
             raise InputError(f"{where}: scheduler.asha.grace_steps must be a whole number >= 1, got {grace!r}")
-        if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not factor > 1:
+        if not (is_number(factor) and factor > 1):
             raise InputError(f"{where}: scheduler.asha.reduction_factor must be a number > 1, got {factor!r}")
 
 

@@ -8,10 +8,9 @@ from __future__ import annotations
 
 import difflib
 import inspect
-import math
 from typing import Sequence
 
-from seat_env.config import load_config, merge, parse_overrides
+from seat_env.config import is_number, is_whole, load_config, merge, parse_overrides
 from seat_env.errors import InputError
 from seat_env.randomize import flatten_spec
 from seat_env.sensors import OBS
@@ -56,15 +55,20 @@ def _valid_keys(section: str | None, algo: str, base: dict) -> set[str] | None:
     return None
 
 
+def _nearest(key, valid: set[str]) -> str:
+    """The valid keys nearest to an unknown ``key``, or all of them."""
+    near = difflib.get_close_matches(str(key), sorted(valid), n=3, cutoff=0.5)
+    return f"nearest: {', '.join(near)}" if near else f"valid: {', '.join(sorted(valid))}"
+
+
 def check_override_keys(overrides: dict, algo: str, base: dict, prefix: str = "", section: str | None = None) -> None:
     """Refuse a ``--set`` key the config does not have, naming the nearest valid keys."""
     valid = _valid_keys(section, algo, base) if not prefix or section is not None else None
     for key, value in overrides.items():
         name = f"{prefix}{key}"
         if valid is not None and key not in valid:
-            near = difflib.get_close_matches(str(key), sorted(valid), n=3, cutoff=0.5)
-            hint = f"nearest: {', '.join(near)}" if near else f"valid: {', '.join(sorted(valid))}"
-            raise InputError(f"--set {name}: unknown key {key!r}{' in ' + prefix[:-1] if prefix else ''} ({hint})")
+            raise InputError(f"--set {name}: unknown key {key!r}{' in ' + prefix[:-1] if prefix else ''} "
+                             f"({_nearest(key, valid)})")
         if isinstance(value, dict) and not prefix and key in SECTIONS:
             check_override_keys(value, algo, base, prefix=f"{name}.", section=key)
 
@@ -102,19 +106,17 @@ def check_config_keys(cfg: dict, algo: str, source: str) -> None:
             continue
         for key in part:
             if key not in valid:
-                near = difflib.get_close_matches(str(key), sorted(valid), n=3, cutoff=0.5)
-                hint = f"nearest: {', '.join(near)}" if near else f"valid: {', '.join(sorted(valid))}"
                 where = f"{section}.{key}" if section else str(key)
-                raise InputError(f"{source}: unknown key {where!r} ({hint})")
+                raise InputError(f"{source}: unknown key {where!r} ({_nearest(key, valid)})")
 
 
 def _whole(value, name: str, source: str, low: int = 1) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+    if not is_whole(value, low):
         raise InputError(f"{source}: {name} must be a whole number >= {low}, got {value!r}")
 
 
 def _positive(value, name: str, source: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+    if not (is_number(value) and value > 0):
         raise InputError(f"{source}: {name} must be a positive number, got {value!r}")
 
 
@@ -149,11 +151,11 @@ def check_config_values(cfg: dict, source: str) -> None:
     if "clip_range" in hyper:
         _positive(hyper["clip_range"], "hyper.clip_range", source)
     lr = hyper.get("learning_rate", 0.0)      # 0: the weights stay as they start (a warm start's check)
-    if isinstance(lr, bool) or not isinstance(lr, (int, float)) or not math.isfinite(lr) or lr < 0:
+    if not (is_number(lr) and lr >= 0):
         raise InputError(f"{source}: hyper.learning_rate must be a number >= 0, got {lr!r}")
     for key in ("n_steps", "batch_size", "n_epochs"):
         if key in hyper:
             _whole(hyper[key], f"hyper.{key}", source)
     for key in ("gamma", "gae_lambda"):
-        if key in hyper and not (isinstance(hyper[key], (int, float)) and 0.0 < hyper[key] <= 1.0):
+        if key in hyper and not (is_number(hyper[key]) and 0.0 < hyper[key] <= 1.0):
             raise InputError(f"{source}: hyper.{key} must be in (0, 1], got {hyper[key]!r}")

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from seat_env.atomic import write_json
+from seat_env.config import is_whole
 from seat_env.errors import InputError
 
 from ..policy import read_metadata
@@ -47,7 +48,7 @@ def read_run_file(run_dir: Path) -> dict[str, Any]:
         raise InputError(f"{path}: unknown algorithm {saved['algo']!r} (use {', '.join(ALGOS)})")
     for key in ("total_timesteps", "n_envs", "seed"):
         v = saved[key]
-        if isinstance(v, bool) or not isinstance(v, int) or v < (0 if key == "seed" else 1):
+        if not is_whole(v, 0 if key == "seed" else 1):
             raise InputError(f"{path}: {key} must be a whole number, got {v!r}")
     if not isinstance(saved["config"], dict) or not isinstance(saved["name"], str):
         raise InputError(f"{path}: 'config' must be an object and 'name' a string")
