@@ -22,10 +22,10 @@ LEARN = ["env.load_kg=55.0", "env.rms_ms2=1.36", "env.episode_s=5.0", "eval.ever
 LEARN_STEPS = 49_152
 
 
-def _model(cls, cfg, seed):
+def _model(cls, cfg, seed, n_envs=4):
     import torch
 
-    vec = make_vec_env(cfg, 4, seed)
+    vec = make_vec_env(cfg, n_envs, seed)
     model = cls("MlpPolicy", vec, seed=seed, device="cpu", verbose=0, policy_kwargs=cfg["policy_kwargs"],
                 **dict(cfg["hyper"], n_steps=64, batch_size=48, n_epochs=2, sde_sample_freq=8))
     with torch.no_grad():
@@ -35,7 +35,9 @@ def _model(cls, cfg, seed):
 
 def test_batched_ppo_trains_the_same_policy_as_sb3_bit_for_bit():
     """Same seed and hyper-parameters: the same rollouts (time-limit ends included, 2.5 s
-    episodes), the same minibatches, the same weights after five updates."""
+    episodes, eight sub-envs ending at once: a value call on all eight rows rounds
+    otherwise than SB3's one per row), the same minibatches, the same weights after five
+    updates."""
     import torch
     from stable_baselines3 import PPO
 
@@ -45,13 +47,13 @@ def test_batched_ppo_trains_the_same_policy_as_sb3_bit_for_bit():
     cfg = load_train_config("ppo", overrides=["env.episode_s=2.5"])
     weights = {}
     for cls in (PPO, BatchedPPO):
-        model = _model(cls, cfg, 3)
-        model.learn(64 * 4 * 5)
+        model = _model(cls, cfg, 3, n_envs=8)
+        model.learn(64 * 8 * 5)
         weights[cls] = model.policy.state_dict()
     assert weights[PPO].keys() == weights[BatchedPPO].keys()
     for key, w in weights[PPO].items():
         assert torch.equal(w, weights[BatchedPPO][key]), key
-    moved = _model(PPO, cfg, 3).policy.state_dict()
+    moved = _model(PPO, cfg, 3, n_envs=8).policy.state_dict()
     assert any(not torch.equal(moved[k], w) for k, w in weights[PPO].items())  # the updates did change it
 
 

@@ -8,8 +8,8 @@ same policy class and tensors, optimiser, losses, logger keys, ``save`` and
   value and log-probability of every sub-env go straight into preallocated
   ``(n_steps, n_envs, ...)`` tensors; the env is stepped through
   :meth:`seat_env.sb3.SB3VecEnv.step_arrays` (arrays, no list of per-env info
-  dicts), and the time-limit bootstrap ``r += gamma V(s_last)`` (SB3's) is one
-  value call for all the rows that ended;
+  dicts), and the time-limit bootstrap ``r += gamma V(s_last)`` is SB3's, one
+  value call per row that ended;
 - **advantages** (:func:`gae`): GAE(lambda) over whole rows of sub-envs, SB3's
   recursion and its ``returns = advantages + values``;
 - **update** (:meth:`BatchedPPO.train`): minibatches are index tensors into the
@@ -124,10 +124,9 @@ class BatchedPPO(PPO):
             if not callback.on_step():
                 return False
             rewards = torch.from_numpy(rewards)
-            ends = np.flatnonzero(truncated)
-            if ends.size:  # a time limit is not a terminal state: bootstrap with the value there (SB3)
-                with torch.no_grad():
-                    rewards[ends] += self.gamma * policy.predict_values(torch.as_tensor(last_obs[ends])).flatten()
+            for i in np.flatnonzero(truncated):  # a time limit is not a terminal state: bootstrap with the value there
+                with torch.no_grad():  # one row per call, as SB3 does (a batched call rounds differently)
+                    rewards[i] += self.gamma * policy.predict_values(torch.as_tensor(last_obs[i:i + 1]))[0, 0]
             ro.obs[step], ro.actions[step], ro.rewards[step] = obs, actions, rewards
             ro.episode_starts[step], ro.values[step], ro.log_probs[step] = starts, values.flatten(), log_probs
             obs = torch.as_tensor(new_obs)
