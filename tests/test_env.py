@@ -204,9 +204,9 @@ def test_bad_env_settings():
 
 def test_import_is_light():
     code = ("import sys, seat_env; print(int('torch' in sys.modules), int('numba' in sys.modules), "
-            "int('ray' in sys.modules))")
+            "int('ray' in sys.modules), int('jax' in sys.modules))")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert res.stdout.split() == ["0", "0", "0"], res.stdout + res.stderr
+    assert res.stdout.split() == ["0", "0", "0", "0"], res.stdout + res.stderr
 
 
 def test_episode_statistics_match_the_recorded_trajectory():

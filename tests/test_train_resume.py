@@ -31,8 +31,14 @@ def _tb_steps(run_dir):
     return steps
 
 
-def test_sigint_saves_and_resume_continues_the_run(tmp_path):
+@pytest.mark.parametrize("trainer", ["batched", "jax"])
+def test_sigint_saves_and_resume_continues_the_run(tmp_path, trainer):
+    """ppo.yaml's trainer (batched) and the JAX trainer, whose Adam state lives in the
+    torch optimiser that the zip saves."""
     from stable_baselines3.common.callbacks import BaseCallback
+
+    if trainer == "jax":
+        pytest.importorskip("jax")
 
     class CtrlC(BaseCallback):
         def _on_step(self):
@@ -42,8 +48,8 @@ def test_sigint_saves_and_resume_continues_the_run(tmp_path):
             return True
 
     run = tmp_path / "run"
-    rec = train("ppo", overrides=SHORT, total_timesteps=1536, n_envs=2, seed=4, logdir=str(run), progress=False,
-                callbacks=[CtrlC()])
+    rec = train("ppo", overrides=[*SHORT, f"trainer={trainer}"], total_timesteps=1536, n_envs=2, seed=4,
+                logdir=str(run), progress=False, callbacks=[CtrlC()])
     assert rec["interrupted"] == "SIGINT" and 700 <= rec["timesteps"] < 1536
     stopped = read_metadata(run / "interrupted.zip")["timesteps"]
     assert stopped == rec["timesteps"] and not (run / "final.zip").exists()
@@ -53,6 +59,7 @@ def test_sigint_saves_and_resume_continues_the_run(tmp_path):
     again = train(None, progress=False, resume=str(run))
     assert "interrupted" not in again and again["total_timesteps"] == 1536
     assert read_metadata(run / "final.zip")["timesteps"] == 1536
+    assert read_metadata(run / "final.zip")["trainer"] == trainer
     assert [p.name for p in run.iterdir() if p.name.startswith("tb")] == ["tb_1"]  # one TensorBoard run
     later = {e: s for e, s in _tb_steps(run).items() if e not in first}
     assert later and min(min(s) for s in later.values() if s) > stopped  # the step axis goes on

@@ -1,5 +1,6 @@
-"""PPO's trainers: the batched trainer is SB3's PPO bit for bit, each trainer learns on
-a small budget, and ``seat-env benchmark training`` reports them side by side."""
+"""PPO's trainers: the batched trainer is SB3's PPO bit for bit, the JAX trainer is it up
+to rounding, each trainer learns on a small budget, and ``seat-env benchmark training``
+reports them side by side."""
 
 import json
 
@@ -57,6 +58,83 @@ def test_batched_ppo_trains_the_same_policy_as_sb3_bit_for_bit():
     assert any(not torch.equal(moved[k], w) for k, w in weights[PPO].items())  # the updates did change it
 
 
+def test_jax_ppo_trains_the_batched_policy_up_to_rounding():
+    """The same rollouts and minibatches (a last one shorter than the others included):
+    after five updates the weights and Adam's moments and step count, which the torch
+    optimiser holds for ``save`` and ``--resume``, are the batched trainer's within
+    float rounding, and the logged losses agree."""
+    pytest.importorskip("jax")
+    import torch
+
+    from seat_env.agents.training.batched_ppo import BatchedPPO
+    from seat_env.agents.training.jax_ppo import JaxPPO
+
+    torch.set_num_threads(1)
+    cfg = load_train_config("ppo", overrides=["env.episode_s=2.5"])
+    models = {}
+    for cls in (JaxPPO, BatchedPPO):
+        models[cls] = _model(cls, cfg, 3)
+        models[cls].learn(64 * 4 * 5)
+    jax_model, torch_model = models[JaxPPO], models[BatchedPPO]
+    for (key, w), v in zip(torch_model.policy.state_dict().items(), jax_model.policy.state_dict().values()):
+        assert torch.allclose(w, v, rtol=1e-4, atol=1e-5), key
+    opt_t, opt_j = (m.policy.optimizer.state_dict()["state"] for m in (torch_model, jax_model))
+    assert opt_t.keys() == opt_j.keys() and float(opt_j[0]["step"]) == float(opt_t[0]["step"]) == 5 * 2 * 6
+    for i in opt_t:
+        for k in ("exp_avg", "exp_avg_sq"):
+            assert torch.allclose(opt_t[i][k], opt_j[i][k], rtol=1e-3, atol=1e-7), (i, k)
+    assert jax_model._n_updates == torch_model._n_updates == 10
+    for tag in ("train/value_loss", "train/policy_gradient_loss", "train/approx_kl", "train/clip_fraction"):
+        assert jax_model.logger.name_to_value[tag] == pytest.approx(torch_model.logger.name_to_value[tag],
+                                                                    rel=1e-3, abs=1e-6), tag
+
+
+def test_jax_update_stops_at_the_kl_limit_as_sb3_does():
+    """A minibatch whose approximate KL is over 1.5 ``target_kl`` is counted and stops
+    the update without its step: the same steps and epochs as the batched trainer's,
+    fewer than all."""
+    pytest.importorskip("jax")
+    import torch
+
+    from seat_env.agents.training.batched_ppo import BatchedPPO
+    from seat_env.agents.training.jax_ppo import JaxPPO
+
+    torch.set_num_threads(1)
+    cfg = load_train_config("ppo", overrides=["env.episode_s=2.5"])
+    cfg["hyper"]["target_kl"] = 1e-4  # far above float32's noise in the KL of a policy against itself (~1e-8)
+    steps = {}
+    for cls in (JaxPPO, BatchedPPO):
+        model = _model(cls, cfg, 3)
+        model.learn(64 * 4 * 2)
+        steps[cls] = (float(model.policy.optimizer.state_dict()["state"][0]["step"]), model._n_updates)
+    assert steps[JaxPPO] == steps[BatchedPPO], steps
+    assert steps[JaxPPO][0] < 2 * 2 * 6 and steps[JaxPPO][1] < 2 * 2, steps  # it did stop: 2 updates x 2 epochs x 6
+
+
+def test_jax_trainer_refuses_a_policy_it_does_not_compute_and_a_missing_jax(monkeypatch):
+    pytest.importorskip("jax")
+    import sys
+
+    from stable_baselines3 import PPO
+    from torch import nn
+
+    from seat_env.agents.training.jax_ppo import policy_layout
+    from seat_env.agents.training.jax_trainer import check_jax
+
+    cfg = load_train_config("ppo")
+    vec = make_vec_env(cfg, 2, 0)
+    for kwargs, needle in (({"activation_fn": nn.ELU}, "activation ELU is not computed"),
+                           ({"use_expln": True}, "gSDE is computed with full_std")):
+        model = PPO("MlpPolicy", vec, use_sde=True, n_steps=64, batch_size=64, device="cpu",
+                    policy_kwargs={"net_arch": [8], **kwargs})
+        with pytest.raises(InputError, match=needle):
+            policy_layout(model.policy)
+    assert policy_layout(PPO("MlpPolicy", vec, n_steps=64, batch_size=64, device="cpu").policy).sde is False
+    monkeypatch.setitem(sys.modules, "jax", None)
+    with pytest.raises(InputError, match=r"trainer jax needs JAX: pip install .*seat-env\[jax\]"):
+        check_jax()
+
+
 def _constant_line_margin(agent, duration_s=20.0, seed=32001):
     """The agent's TFE and stroke at 55 kg, 1.36 m/s^2 and its margin below the
     constant-voltage line (0..10 V) at its own stroke, on one excitation."""
@@ -71,11 +149,13 @@ def _constant_line_margin(agent, duration_s=20.0, seed=32001):
     return p["tfe"], p["s_tx_mm"], line - p["tfe"], zero
 
 
-@pytest.mark.parametrize("trainer", ["batched", "sb3"])
+@pytest.mark.parametrize("trainer", ["batched", "sb3", "jax"])
 def test_each_trainer_learns_to_beat_constant_0v_at_the_same_stroke(tmp_path, trainer):
     """From the passive seat (0 V) the policy must come out below the constant-voltage
     line at its own stroke: lower TFE than the constant voltage that uses that stroke,
     with no more stroke than 0 V. The untrained policy is 0 V itself (margin 0): fails."""
+    if trainer == "jax":
+        pytest.importorskip("jax")
     rec = train("ppo", overrides=[f"trainer={trainer}", *LEARN], total_timesteps=LEARN_STEPS, seed=2,
                 logdir=str(tmp_path / trainer), progress=False)
     agent = PolicyAgent.load(rec["final_model"])
@@ -132,11 +212,12 @@ def test_benchmark_training_reports_the_trainers_side_by_side(tmp_path, monkeypa
 
     front = run_controller_benchmark(policy=None, seeds=[32001], duration_s=6.0, loads=[55.0, 90.0],
                                      rms_values=[1.02, 1.36, 1.91], progress=False, limit="off", families=CLASSICAL)
-    rec = run_training_benchmark(("sb3", "batched"), max_steps=2048, eval_every=1024, seed=1, front=front,
+    pytest.importorskip("jax")
+    rec = run_training_benchmark(("sb3", "batched", "jax"), max_steps=2048, eval_every=1024, seed=1, front=front,
                                  stop_at_front=False,
                                  progress=False, extra=["n_envs=8", "hyper.n_steps=128", "hyper.batch_size=256",
                                                         "hyper.n_epochs=2", "eval.every_steps=1000000"])
-    assert [r["trainer"] for r in rec["rows"]] == ["sb3", "batched"]
+    assert [r["trainer"] for r in rec["rows"]] == ["sb3", "batched", "jax"]
     for r in rec["rows"]:
         assert r["timesteps"] == 2048 and r["steps_per_s"] > 0 and 0 < r["fraction_of_bare_env"] < 1
         assert r["collect_wall_s"] > 0 and r["update_wall_s"] > 0 and r["scoring_s"] > 0
@@ -144,7 +225,7 @@ def test_benchmark_training_reports_the_trainers_side_by_side(tmp_path, monkeypa
         assert all(len(s["margins"]) == 6 for s in r["scores"])
         assert r["time_to_front_s"] is None or r["steps_to_front"] in (1024, 2048)
     table = format_training(rec)
-    assert "sb3" in table and "batched" in table and "to front" in table
+    assert "sb3" in table and "batched" in table and "jax" in table and "to front" in table
     json.dumps(rec)
 
 
@@ -166,7 +247,7 @@ def _tb_tags(run_dir):
     return tags
 
 
-def test_batched_runs_log_the_same_tags_and_export_like_sb3_runs(tmp_path):
+def test_batched_and_jax_runs_log_the_same_tags_and_export_like_sb3_runs(tmp_path):
     """The same TensorBoard scalars as SB3's PPO, and a policy zip that loads through
     seat_env.json + tensors and exports to ONNX within 1e-5 V."""
     pytest.importorskip("onnxscript")
@@ -176,20 +257,22 @@ def test_batched_runs_log_the_same_tags_and_export_like_sb3_runs(tmp_path):
 
     short = ["n_envs=4", "hyper.n_steps=128", "hyper.batch_size=128", "hyper.n_epochs=2", "eval.every_steps=512",
              "eval.duration_s=3", "eval.loads=[55.0]", "eval.rms=[1.36]", "env.episode_s=3", "checkpoint_every=1024"]
-    runs = {t: tmp_path / t for t in ("sb3", "batched")}
+    pytest.importorskip("jax")
+    runs = {t: tmp_path / t for t in ("sb3", "batched", "jax")}
     for t, run in runs.items():
         train("ppo", overrides=[f"trainer={t}", *short], total_timesteps=2048, seed=6, logdir=str(run),
               progress=False)
         assert list((run / "checkpoints").glob("step-*.zip"))
     tags = {t: _tb_tags(run) for t, run in runs.items()}
-    assert tags["sb3"] == tags["batched"] and "train/approx_kl" in tags["batched"], tags
+    assert tags["sb3"] == tags["batched"] == tags["jax"] and "train/approx_kl" in tags["batched"], tags
     assert any(t.startswith("physical/tfe_") for t in tags["batched"])
-    zpath = runs["batched"] / "final.zip"
-    info = export_policy(zpath, tmp_path / "onnx")
-    agent = PolicyAgent.load(zpath)
-    x = episode_inputs(agent, 2000, seed=11)
-    assert np.max(np.abs(OnnxPolicy(tmp_path / "onnx").act_batch(x)[:, 0] - sb3_volts(agent, x)[:, 0])) < 1e-5
-    assert info["check"]["max_abs_error_v"] < 1e-5
+    for t in ("batched", "jax"):
+        zpath = runs[t] / "final.zip"
+        info = export_policy(zpath, tmp_path / f"onnx-{t}")
+        agent = PolicyAgent.load(zpath)
+        x = episode_inputs(agent, 2000, seed=11)
+        assert np.max(np.abs(OnnxPolicy(tmp_path / f"onnx-{t}").act_batch(x)[:, 0] - sb3_volts(agent, x)[:, 0])) < 1e-5
+        assert info["check"]["max_abs_error_v"] < 1e-5
 
 
 def test_scoring_during_training_does_not_change_the_training(tmp_path):

@@ -2,8 +2,9 @@
 
 Each row (:data:`TRAINERS`: SB3's own PPO loops on ``configs/train/ppo.yaml``, the
 baseline, on numba's default or one env thread; :mod:`seat_env.agents.training.batched_ppo`'s
-loops on the same settings; both on ``ppo-fast.yaml``; the batched loops on ``ppo-wide.yaml``) is one ``seat-env train`` run from a fresh start, with the same
-env, reward and seed, and:
+loops on the same settings; both on ``ppo-fast.yaml``; the batched loops on ``ppo-wide.yaml``;
+those loops with the JAX update, :mod:`seat_env.agents.training.jax_ppo`, on ``ppo-jax.yaml``) is one
+``seat-env train`` run from a fresh start, with the same env, reward and seed, and:
 
 - **env-steps/s end to end**: timesteps over the training's wall time (model and
   env built, every rollout, update, TensorBoard record and checkpoint; the
@@ -47,7 +48,9 @@ VALIDATION_SEEDS = (32001, 32002)
 #: baseline); ``sb3-1t``: the same on one env thread;
 #: ``wide``: ``ppo-wide.yaml`` (ppo.yaml's update on 64 envs x 128 steps);
 #: ``batched``: ppo.yaml's settings through
-#: ``seat_env.agents.training.batched_ppo`` (the same policy, bit for bit); ``fast``: ``ppo-fast.yaml``.
+#: ``seat_env.agents.training.batched_ppo`` (the same policy, bit for bit); ``fast``: ``ppo-fast.yaml``;
+#: ``jax``: ``ppo-jax.yaml`` (``ppo-wide.yaml`` with the update compiled by JAX: the same PPO up to rounding);
+#: ``jax-ppo``: ``ppo.yaml`` on the JAX trainer.
 TRAINERS: dict[str, tuple[str, list[str]]] = {
     "sb3": ("ppo", ["trainer=sb3", "env_threads=0"]),
     "sb3-1t": ("ppo", ["trainer=sb3"]),
@@ -55,6 +58,8 @@ TRAINERS: dict[str, tuple[str, list[str]]] = {
     "sb3-fast": ("ppo-fast", ["trainer=sb3"]),
     "fast": ("ppo-fast", ["trainer=batched"]),
     "wide": ("ppo-wide", ["trainer=batched"]),
+    "jax": ("ppo-jax", ["trainer=jax"]),
+    "jax-ppo": ("ppo", ["trainer=jax"]),
 }
 #: What each row is, for the table.
 TRAINER_NOTES = {"sb3": "SB3 PPO loops, ppo.yaml (8 envs x 1024 steps, batch 512, 10 epochs), env on numba's "
@@ -63,9 +68,18 @@ TRAINER_NOTES = {"sb3": "SB3 PPO loops, ppo.yaml (8 envs x 1024 steps, batch 512
                  "batched": "BatchedPPO, ppo.yaml",
                  "sb3-fast": "SB3 PPO loops, ppo-fast.yaml (128 envs x 64 steps, batch 2048, 5 epochs)",
                  "fast": "BatchedPPO, ppo-fast.yaml",
-                 "wide": "BatchedPPO, ppo-wide.yaml (64 envs x 128 steps, batch 512, 10 epochs)"}
-#: The rows a plain ``seat-env benchmark training`` runs.
+                 "wide": "BatchedPPO, ppo-wide.yaml (64 envs x 128 steps, batch 512, 10 epochs)",
+                 "jax": "JaxPPO (BatchedPPO, update in JAX), ppo-jax.yaml (ppo-wide's settings)",
+                 "jax-ppo": "JaxPPO, ppo.yaml"}
+#: The rows a plain ``seat-env benchmark training`` runs (:func:`default_trainers`: and ``jax`` where JAX is installed).
 DEFAULT_TRAINERS = ("sb3", "batched", "fast")
+
+
+def default_trainers() -> tuple[str, ...]:
+    """:data:`DEFAULT_TRAINERS`, and the ``jax`` row where the ``jax`` extra is installed."""
+    import importlib.util
+
+    return DEFAULT_TRAINERS + (("jax",) if importlib.util.find_spec("jax") is not None else ())
 
 
 class FrontClock(BaseCallback):
@@ -234,6 +248,10 @@ def run_training_benchmark(trainers: Sequence[str] = DEFAULT_TRAINERS, max_steps
         raise InputError(f"unknown trainer {unknown[0]!r} (use {', '.join(TRAINERS)})")
     if max_steps <= 0 or eval_every <= 0:
         raise InputError("--total-timesteps and --eval-every must be positive")
+    if any(TRAINERS[t][1][-1] == "trainer=jax" for t in trainers):
+        from ..agents.training.jax_trainer import check_jax
+
+        check_jax()
     front = front if front is not None else validation_front(progress)
     load_before = os.getloadavg()[0]
     rows = []

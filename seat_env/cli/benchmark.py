@@ -45,8 +45,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="(controllers) the clairvoyant limit: from the cache (the nominal plant's ships), computed "
                         "and cached where missing (hours of CPU), or off")
     p.add_argument("--quick", action="store_true", help="(speed) shorter timing windows")
-    p.add_argument("--trainers", metavar="A,B", help="(training) rows to run: sb3, sb3-1t, batched, sb3-fast, fast, wide "
-                                                     "(default sb3,batched,fast)")
+    p.add_argument("--trainers", metavar="A,B", help="(training) rows to run: sb3, sb3-1t, batched, sb3-fast, fast, wide, "
+                                                     "jax, jax-ppo (default sb3,batched,fast and jax where JAX is installed)")
     p.add_argument("--total-timesteps", type=o.whole(1), help="(training) budget per trainer (default 3000000)")
     p.add_argument("--eval-every", type=o.whole(1), help="(training) steps between validation scores "
                                                          "(default 100000)")
@@ -121,14 +121,14 @@ def accuracy(a: argparse.Namespace) -> dict:
 
 
 def training(a: argparse.Namespace) -> dict:
-    from ..benchmark.training import DEFAULT_TRAINERS, format_training, run_training_benchmark
+    from ..benchmark.training import default_trainers, format_training, run_training_benchmark
 
     given = [opt for opt, v in (("--seeds", a.seeds), ("--duration", a.duration), ("--policy", a.policy),
                                 ("--plot", a.plot), ("--plants", a.plants), ("--effects", a.effects)) if v]
     if given or a.plant != "paper":
         raise InputError(f"benchmark training takes no {', '.join(given) or '--plant'} (it trains on the config's "
                          "plant and scores on the validation seeds 32001-32002 of the paper plant)")
-    result = run_training_benchmark(o.split_list(a.trainers, ",") or DEFAULT_TRAINERS,
+    result = run_training_benchmark(o.split_list(a.trainers, ",") or default_trainers(),
                                     a.total_timesteps or 3_000_000, a.eval_every or 100_000,
                                     a.seed if a.seed is not None else 1, stop_at_front=not a.full_budget,
                                     progress=not a.quiet)

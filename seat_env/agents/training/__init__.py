@@ -18,6 +18,9 @@ module                job
 ``sb3_trainer``       the Stable-Baselines3 trainer
 ``batched_trainer``   PPO on whole-batch loops (``trainer: batched``)
 ``batched_ppo``       those loops: SB3's PPO, batched, the same policy
+``jax_trainer``       PPO on those loops with a JAX update (``trainer: jax``)
+``jax_ppo``           that model: the torch policy, the update in JAX
+``jax_update``        SB3's PPO update as one compiled JAX function
 ``algorithm``         what differs per algorithm; ``ppo``, ``sac``, ``td3``
 ``algorithms``        the algorithms by ``--algo`` name
 ``callbacks``         progress bar, physical evaluation, checkpoints, stop
@@ -28,7 +31,7 @@ module                job
 ``budget``            the run's memory, estimated before allocating
 ====================  ==========================================================
 
-Importing this pac    kage loads neither torch nor Stable-Baselines3.
+Importing this package loads neither torch, Stable-Baselines3 nor JAX.
 """
 
 from .algorithms import ALGOS

@@ -109,15 +109,14 @@ class BatchedPPO(PPO):
         ro, policy = self.rollout, self.policy
         policy.set_training_mode(False)
         if self.use_sde:
-            policy.reset_noise(env.num_envs)
+            self.reset_noise(env.num_envs)
         callback.on_rollout_start()
         obs = torch.as_tensor(self._last_obs)
         starts = torch.as_tensor(self._last_episode_starts, dtype=torch.float32)
         for step in range(n_rollout_steps):
             if self.use_sde and self.sde_sample_freq > 0 and step % self.sde_sample_freq == 0:
-                policy.reset_noise(env.num_envs)
-            with torch.no_grad():
-                actions, values, log_probs = policy(obs)
+                self.reset_noise(env.num_envs)
+            actions, values, log_probs = self.act(obs)
             new_obs, rewards, dones, truncated, last_obs, _ = env.step_arrays(self.volts(env, actions))
             self.num_timesteps += env.num_envs
             callback.update_locals(locals())
@@ -128,7 +127,7 @@ class BatchedPPO(PPO):
                 with torch.no_grad():  # one row per call, as SB3 does (a batched call rounds differently)
                     rewards[i] += self.gamma * policy.predict_values(torch.as_tensor(last_obs[i:i + 1]))[0, 0]
             ro.obs[step], ro.actions[step], ro.rewards[step] = obs, actions, rewards
-            ro.episode_starts[step], ro.values[step], ro.log_probs[step] = starts, values.flatten(), log_probs
+            ro.episode_starts[step], ro.values[step], ro.log_probs[step] = starts, values, log_probs
             obs = torch.as_tensor(new_obs)
             starts = torch.as_tensor(dones, dtype=torch.float32)
         self._last_obs, self._last_episode_starts = new_obs, dones
@@ -139,6 +138,17 @@ class BatchedPPO(PPO):
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True
+
+    def reset_noise(self, n_envs: int) -> None:
+        """New gSDE exploration matrices, one per sub-env (SB3's draw)."""
+        self.policy.reset_noise(n_envs)
+
+    def act(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The policy's sampled actions, values (flat) and log-probabilities for every
+        sub-env (SB3's forward pass)."""
+        with torch.no_grad():
+            actions, values, log_probs = self.policy(obs)
+        return actions, values.flatten(), log_probs
 
     def volts(self, env, actions: torch.Tensor) -> np.ndarray:
         """The env's voltages for the policy's actions: clipped to the action space

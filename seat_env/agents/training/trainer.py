@@ -4,7 +4,8 @@ A trainer has a ``name`` and ``train(plan, progress, callbacks) -> record``
 (the ``train.json`` mapping, or the interrupted record with ``interrupted``,
 ``timesteps`` and ``model``). The config's ``trainer`` key chooses one
 (default ``sb3``, :class:`~.sb3_trainer.SB3Trainer`; ``batched``,
-:class:`~.batched_trainer.BatchedTrainer`, is PPO on whole-batch loops); a trainer
+:class:`~.batched_trainer.BatchedTrainer`, is PPO on whole-batch loops; ``jax``,
+:class:`~.jax_trainer.JaxTrainer`, is those loops with the update compiled by JAX); a trainer
 is a module with such a class, listed in :data:`TRAINERS`, and is reached by
 ``seat-env train --algo ppo --set trainer=NAME``.
 """
@@ -36,8 +37,14 @@ def _batched() -> Trainer:
     return BatchedTrainer()
 
 
+def _jax() -> Trainer:
+    from .jax_trainer import JaxTrainer
+
+    return JaxTrainer()
+
+
 #: Trainers by name, each with the algorithms it runs.
-TRAINERS = {"sb3": (_sb3, ("ppo", "sac", "td3")), "batched": (_batched, ("ppo",))}
+TRAINERS = {"sb3": (_sb3, ("ppo", "sac", "td3")), "batched": (_batched, ("ppo",)), "jax": (_jax, ("ppo",))}
 DEFAULT_TRAINER = "sb3"
 
 
