@@ -30,7 +30,7 @@ jsonschema = pytest.importorskip("jsonschema", reason="jsonschema is in the dev 
 
 SHIPPED = {"run-sidecar", "plant-file", "sensors-file", "diagnosis", "policy-contract", "sweep-results",
            "benchmark-paper", "benchmark-controllers", "benchmark-robustness", "benchmark-diagnosis", "bench-speed",
-           "bench-accuracy", "evaluate"}
+           "bench-accuracy", "evaluate", "benchmark-training"}
 
 
 def errors(doc, name: str) -> list[str]:
@@ -464,8 +464,9 @@ def test_bench_accuracy_and_evaluate_json_follow_the_schemas(tmp_path, monkeypat
 
 
 def test_the_schemas_enumerate_what_the_code_accepts():
-    """The agent kinds of ``evaluate --json`` and a sweep's metrics, as the schemas list them, are
-    the ones the code knows (a new agent or metric must reach its schema)."""
+    """The agent kinds of ``evaluate --json``, a sweep's metrics and the training benchmark's rows,
+    as the schemas list them, are the ones the code knows (a new agent, metric or row must reach
+    its schema)."""
     from seat_env.agents.laws import AGENTS
     from seat_env.sweep.spec import METRICS
 
@@ -474,6 +475,11 @@ def test_the_schemas_enumerate_what_the_code_accepts():
     sweep = schemas.load("sweep-results")
     metrics = [n["enum"] for n in _nodes(sweep) if "worst_margin" in n.get("enum", [])]
     assert metrics and all(set(m) == set(METRICS) for m in metrics)
+    pytest.importorskip("stable_baselines3")
+    from seat_env.benchmark.training import TRAINERS
+
+    rows = schemas.load("benchmark-training")["$defs"]["row"]["properties"]["trainer"]["enum"]
+    assert set(rows) == set(TRAINERS)
 
 
 def _nodes(doc):

@@ -226,7 +226,10 @@ def test_benchmark_training_reports_the_trainers_side_by_side(tmp_path, monkeypa
         assert r["time_to_front_s"] is None or r["steps_to_front"] in (1024, 2048)
     table = format_training(rec)
     assert "sb3" in table and "batched" in table and "jax" in table and "to front" in table
-    json.dumps(rec)
+    jsonschema = pytest.importorskip("jsonschema")
+    from seat_env import schemas
+
+    jsonschema.Draft202012Validator(schemas.load("benchmark-training")).validate(json.loads(json.dumps(rec)))
 
 
 def test_benchmark_training_cli_refuses_what_it_does_not_take(capsys):
