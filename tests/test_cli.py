@@ -147,6 +147,23 @@ def test_demo(tmp_path, capsys):
     assert (tmp_path / "demo" / "benchmark-paper.json").exists()
 
 
+@pytest.mark.parametrize("args,needle", [
+    (["paper", "--policy", "p.zip"], "benchmark paper takes no --policy (its options: --plant, --passive, --seeds, "
+                                     "--duration)"),
+    (["speed", "--seeds", "1-3", "--duration", "5"], "benchmark speed takes no --duration, --seeds (its options: "
+                                                      "--quick)"),
+    (["accuracy", "--plant", "passive"], "benchmark accuracy takes no --plant"),
+    (["controllers", "--trainers", "sb3", "--full-budget"], "takes no --full-budget, --trainers"),
+    (["diagnosis", "--limit", "off"], "benchmark diagnosis takes no --limit"),
+    (["training", "--passive", "x"], "takes no --passive (it trains on the config's plant"),
+])
+def test_benchmark_refuses_an_option_it_would_ignore(tmp_path, args, needle, capsys):
+    out = tmp_path / "b.json"
+    res = run_main(capsys, "benchmark", *args, "--json", str(out))
+    assert res.returncode == 2 and needle in res.stderr and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert not out.exists()
+
+
 def test_bench_is_the_old_spelling_of_benchmark_with_a_warning(tmp_path, capsys):
     """``seat-env bench speed|accuracy`` runs ``benchmark speed|accuracy`` (here up to its
     --json check) after one line of deprecation warning."""

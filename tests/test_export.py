@@ -109,6 +109,26 @@ def test_frame_stacked_policy_exports_with_its_history(tmp_path):
     assert np.max(np.abs(np.array(step) - ref[:300])) < 1e-5
 
 
+def test_an_export_is_not_replaced_without_overwrite(exported, tmp_path, capsys):
+    """A second export into the same folder is refused in one line before any work, the
+    files untouched; ``--overwrite`` replaces them (here with the same policy, byte for byte)."""
+    from conftest import run_main
+
+    out, _, _ = exported
+    before = {n: (out / n).read_bytes() for n in ("policy.onnx", "policy.json")}
+    with pytest.raises(InputError, match=r"holds policy.onnx and policy.json already \(--overwrite"):
+        export_policy(BEST, out)
+    bad = run_main(capsys, "export-policy", str(BEST), "--out", str(out))
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "--overwrite" in bad.stderr
+    assert {n: (out / n).read_bytes() for n in before} == before
+    (tmp_path / "half").mkdir()
+    (tmp_path / "half" / "policy.json").write_text("{}")
+    with pytest.raises(InputError, match="holds policy.json already"):
+        export_policy(BEST, tmp_path / "half")
+    ok = run_main(capsys, "export-policy", str(BEST), "--out", str(out), "--overwrite")
+    assert ok.returncode == 0 and (out / "policy.onnx").read_bytes() == before["policy.onnx"]
+
+
 def test_import_seat_env_loads_neither_torch_nor_onnxruntime():
     code = "import sys, seat_env, seat_env.deploy; print(int('torch' in sys.modules), int('onnxruntime' in sys.modules))"
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

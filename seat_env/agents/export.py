@@ -116,9 +116,13 @@ def contract(agent: PolicyAgent, onnx_sha: str, zip_sha: str) -> dict[str, Any]:
     }
 
 
-def export_policy(zip_path: str | Path, out: str | Path) -> dict[str, Any]:
-    """Write ``out/policy.onnx`` and ``out/policy.json``; returns the contract."""
+def export_policy(zip_path: str | Path, out: str | Path, overwrite: bool = False) -> dict[str, Any]:
+    """Write ``out/policy.onnx`` and ``out/policy.json``; returns the contract. An
+    existing export in ``out`` is refused before any work unless ``overwrite``."""
     out = check_target(out, "--out", folder=True)
+    held = [name for name in (ONNX_NAME, CONTRACT_NAME) if (out / name).exists()]
+    if held and not overwrite:
+        raise InputError(f"{out}: holds {' and '.join(held)} already (--overwrite replaces the export)")
     agent = PolicyAgent.load(zip_path)
     blob = onnx_bytes(agent)
     err, n = _check_against_sb3(agent, blob)

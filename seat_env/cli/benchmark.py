@@ -14,6 +14,19 @@ HINT = "shorten --duration or give fewer --seeds"
 WHICH = ("paper", "controllers", "robustness", "speed", "accuracy", "training", "diagnosis")
 #: Seconds per run of ``benchmark accuracy`` when --duration is not given.
 ACCURACY_DURATION_S = 30.0
+#: The options each benchmark reads (``--json`` and ``--quiet`` go with every one); any other given is refused.
+TAKES = {"paper": ("plant", "passive", "seeds", "duration"),
+         "controllers": ("plant", "seeds", "duration", "policy", "plot", "limit"),
+         "robustness": ("plant", "seeds", "duration", "policy", "plot", "plants", "effects"),
+         "speed": ("quick",),
+         "accuracy": ("duration",),
+         "training": ("trainers", "total_timesteps", "eval_every", "seed", "full_budget"),
+         "diagnosis": ("cases", "seed", "duration", "address", "workers")}
+#: The options' values when not given (None and False otherwise).
+DEFAULTS = {"plant": "paper", "passive": "passive", "limit": "cached"}
+#: Why a benchmark has no such option, where it is not plain.
+WHY_NOT = {"training": "it trains on the config's plant and scores on the validation seeds 32001-32002 of the "
+                       "paper plant"}
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -123,11 +136,6 @@ def accuracy(a: argparse.Namespace) -> dict:
 def training(a: argparse.Namespace) -> dict:
     from ..benchmark.training import default_trainers, format_training, run_training_benchmark
 
-    given = [opt for opt, v in (("--seeds", a.seeds), ("--duration", a.duration), ("--policy", a.policy),
-                                ("--plot", a.plot), ("--plants", a.plants), ("--effects", a.effects)) if v]
-    if given or a.plant != "paper":
-        raise InputError(f"benchmark training takes no {', '.join(given) or '--plant'} (it trains on the config's "
-                         "plant and scores on the validation seeds 32001-32002 of the paper plant)")
     result = run_training_benchmark(o.split_list(a.trainers, ",") or default_trainers(),
                                     a.total_timesteps or 3_000_000, a.eval_every or 100_000,
                                     a.seed if a.seed is not None else 1, stop_at_front=not a.full_budget,
@@ -159,7 +167,18 @@ BENCHMARKS = {"paper": paper, "controllers": controllers, "robustness": robustne
               "accuracy": accuracy, "training": training, "diagnosis": diagnosis}
 
 
+def check_options(a: argparse.Namespace) -> None:
+    """Refuse, in one line, an option that ``a.which`` does not read (it would be ignored)."""
+    everything = {dest for takes in TAKES.values() for dest in takes}
+    given = [f"--{dest.replace('_', '-')}" for dest in sorted(everything - set(TAKES[a.which]))
+             if getattr(a, dest, None) not in (None, False, DEFAULTS.get(dest))]
+    if given:
+        why = WHY_NOT.get(a.which) or "its options: " + ", ".join(f"--{d.replace('_', '-')}" for d in TAKES[a.which])
+        raise InputError(f"benchmark {a.which} takes no {', '.join(given)} ({why})")
+
+
 def run(a: argparse.Namespace) -> int:
+    check_options(a)
     check_target(a.json, "--json")
     result = BENCHMARKS[a.which](a)
     if a.json:

@@ -12,6 +12,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                                           "seat_env.deploy.OnnxPolicy.")
     p.add_argument("policy", metavar="P.zip", help="a policy trained by seat-env train")
     p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--overwrite", action="store_true", help="replace an export already in DIR")
     p.set_defaults(func=run)
     return p
 
@@ -20,7 +21,7 @@ def run(a: argparse.Namespace) -> int:
     from ..agents.export import export_policy
     from ..deploy import OnnxPolicy
 
-    info = export_policy(a.policy, a.out)
+    info = export_policy(a.policy, a.out, overwrite=a.overwrite)
     us = OnnxPolicy(a.out).latency_us()
     print(f"{a.out}/policy.onnx + policy.json: {info['input']['shape'][1]} inputs (frame stack "
           f"{info['input']['frame_stack']}) -> volts in [{info['output']['range'][0]:g}, {info['output']['range'][1]:g}] "
