@@ -19,7 +19,7 @@ from gymnasium.vector.utils import batch_space
 
 from . import metrics
 from .env_settings import EnvSettings
-from .errors import InputError
+from .errors import InputError, UnstablePlantError
 from .memory import VECTOR_BYTES_PER_SAMPLE, check_memory
 from .plant import kernel as K
 from .sensors import OBS, OBS_LIMITS
@@ -188,6 +188,8 @@ class SeatSuspensionVectorEnv(VectorEnv):
             **self._info_masks}
         if not self._wdr:
             self._custom_rewards(rewards, infos)
+        if not np.isfinite(rewards).all():
+            self._refuse_unstable(rewards)
         if reset_rows is not None:
             self._reset_rows(reset_rows, None)
             # the voltage a reset sub-env now rests at
@@ -203,6 +205,14 @@ class SeatSuspensionVectorEnv(VectorEnv):
             self._reset_rows(rows, None)
             obs[rows] = self._out[rows]
         return obs, rewards, flags[VECTOR_FLAG.terminated], truncated, infos
+
+    def _refuse_unstable(self, rewards: np.ndarray) -> None:
+        """A sub-env whose state became non-finite ends the run in one line, as the single env does."""
+        i = int(np.flatnonzero(~np.isfinite(rewards))[0])
+        t = self._W[i, WORKSPACE.sample_index] * self.settings.Ts
+        raise UnstablePlantError(f"SeatSuspension-v0 vector env: the plant's state of sub-env {i} became non-finite "
+                                 f"at t = {t:.3f} s (load {self.load_kg[i]:g} kg, {self.rms_ms2[i]:g} m/s^2 rms): the "
+                                 "plant's parameters, effects or excitation make it unstable")
 
     def _custom_rewards(self, rewards: np.ndarray, infos: dict) -> None:
         """The env's own reward function (not the default WdReward) on each sub-env's step books."""

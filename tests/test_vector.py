@@ -97,6 +97,25 @@ def test_vector_refusals():
         venv.step(np.ones((2, 2)))
 
 
+def test_an_unstable_sub_env_ends_the_run_in_one_line_as_the_single_env_does():
+    """An excitation far beyond the plant's range drives a sub-env's state non-finite: the
+    step refuses it, naming the sub-env, the time and its draw, instead of returning NaN
+    rewards to the learner."""
+    from seat_env.errors import UnstablePlantError
+
+    env = SeatSuspensionVectorEnv(4, load_kg=(55.0, 90.0), rms_ms2=(150.0, 200.0), episode_s=30.0)
+    env.reset(seed=0)
+    with pytest.raises(UnstablePlantError, match=r"sub-env \d became non-finite at t = [\d.]+ s \(load [\d.]+ kg, "
+                                                 r"[\d.]+ m/s\^2 rms\)"):
+        for _ in range(env.steps_per_episode):
+            env.step(np.zeros((4, 1)))
+    single = SeatSuspensionEnv(load_kg=55.0, rms_ms2=200.0, episode_s=30.0)
+    single.reset(seed=0)
+    with pytest.raises(UnstablePlantError):
+        for _ in range(3000):
+            single.step([0.0])
+
+
 def test_sb3_trains_on_the_adapter(tmp_path):
     pytest.importorskip("stable_baselines3")
     from stable_baselines3 import PPO
