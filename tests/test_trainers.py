@@ -198,8 +198,9 @@ def test_trainer_key_is_checked_before_anything_is_made(tmp_path):
 
 
 def test_benchmark_training_reports_the_trainers_side_by_side(tmp_path, monkeypatch):
-    """Both rows, from fresh starts, scored against one front (here a short one: the
-    command's own is 120 s at the six points on seeds 32001-32002). The bare env's
+    """SB3's loops and the JAX trainer (which runs the batched loops), from fresh starts,
+    scored against one front (here a short one: the command's own is 120 s at the six
+    points on seeds 32001-32002). The bare env's
     reference rate is measured in 0.1 s windows instead of 1 s: a 2048-step training
     runs far below it, so the fraction's bounds do not hang on its precision."""
     from seat_env.benchmark import training
@@ -213,11 +214,11 @@ def test_benchmark_training_reports_the_trainers_side_by_side(tmp_path, monkeypa
     front = run_controller_benchmark(policy=None, seeds=[32001], duration_s=6.0, loads=[55.0, 90.0],
                                      rms_values=[1.02, 1.36, 1.91], progress=False, limit="off", families=CLASSICAL)
     pytest.importorskip("jax")
-    rec = run_training_benchmark(("sb3", "batched", "jax"), max_steps=2048, eval_every=1024, seed=1, front=front,
+    rec = run_training_benchmark(("sb3", "jax"), max_steps=2048, eval_every=1024, seed=1, front=front,
                                  stop_at_front=False,
                                  progress=False, extra=["n_envs=8", "hyper.n_steps=128", "hyper.batch_size=256",
                                                         "hyper.n_epochs=2", "eval.every_steps=1000000"])
-    assert [r["trainer"] for r in rec["rows"]] == ["sb3", "batched", "jax"]
+    assert [r["trainer"] for r in rec["rows"]] == ["sb3", "jax"]
     for r in rec["rows"]:
         assert r["timesteps"] == 2048 and r["steps_per_s"] > 0 and 0 < r["fraction_of_bare_env"] < 1
         assert r["collect_wall_s"] > 0 and r["update_wall_s"] > 0 and r["scoring_s"] > 0
@@ -225,7 +226,7 @@ def test_benchmark_training_reports_the_trainers_side_by_side(tmp_path, monkeypa
         assert all(len(s["margins"]) == 6 for s in r["scores"])
         assert r["time_to_front_s"] is None or r["steps_to_front"] in (1024, 2048)
     table = format_training(rec)
-    assert "sb3" in table and "batched" in table and "jax" in table and "to front" in table
+    assert "sb3" in table and "jax" in table and "to front" in table
     jsonschema = pytest.importorskip("jsonschema")
     from seat_env import schemas
 
@@ -258,7 +259,7 @@ def test_batched_and_jax_runs_log_the_same_tags_and_export_like_sb3_runs(tmp_pat
     from seat_env.agents.export import episode_inputs, export_policy, sb3_volts
     from seat_env.deploy import OnnxPolicy
 
-    short = ["n_envs=4", "hyper.n_steps=128", "hyper.batch_size=128", "hyper.n_epochs=2", "eval.every_steps=512",
+    short = ["n_envs=4", "hyper.n_steps=128", "hyper.batch_size=128", "hyper.n_epochs=2", "eval.every_steps=1024",
              "eval.duration_s=3", "eval.loads=[55.0]", "eval.rms=[1.36]", "env.episode_s=3", "checkpoint_every=1024"]
     pytest.importorskip("jax")
     runs = {t: tmp_path / t for t in ("sb3", "batched", "jax")}
