@@ -156,6 +156,8 @@ def test_demo(tmp_path, capsys):
     (["controllers", "--trainers", "sb3", "--full-budget"], "takes no --full-budget, --trainers"),
     (["diagnosis", "--limit", "off"], "benchmark diagnosis takes no --limit"),
     (["training", "--passive", "x"], "takes no --passive (it trains on the config's plant"),
+    (["paper", "--seed", "0"], "benchmark paper takes no --seed"),
+    (["speed", "--workers", "0"], "benchmark speed takes no --workers"),
 ])
 def test_benchmark_refuses_an_option_it_would_ignore(tmp_path, args, needle, capsys):
     out = tmp_path / "b.json"

@@ -58,57 +58,93 @@ def test_batched_ppo_trains_the_same_policy_as_sb3_bit_for_bit():
     assert any(not torch.equal(moved[k], w) for k, w in weights[PPO].items())  # the updates did change it
 
 
-def test_jax_ppo_trains_the_batched_policy_up_to_rounding():
-    """The same rollouts and minibatches (a last one shorter than the others included):
-    after five updates the weights and Adam's moments and step count, which the torch
-    optimiser holds for ``save`` and ``--resume``, are the batched trainer's within
-    float rounding, and the logged losses agree."""
-    pytest.importorskip("jax")
+def _same_training(jax_model, torch_model, rtol=1e-4, atol=1e-5) -> None:
+    """Two models trained alike: weights, Adam's moments and step count, update count, every
+    ``train/*`` record and NumPy's generator (SB3's minibatch draws) agree."""
+    import torch
+
+    for (key, w), v in zip(torch_model.policy.state_dict().items(), jax_model.policy.state_dict().values()):
+        assert torch.allclose(w, v, rtol=rtol, atol=atol), key
+    opt_t, opt_j = (m.policy.optimizer.state_dict()["state"] for m in (torch_model, jax_model))
+    assert opt_t.keys() == opt_j.keys() and float(opt_j[0]["step"]) == float(opt_t[0]["step"])
+    for i in opt_t:
+        for k in ("exp_avg", "exp_avg_sq"):
+            assert torch.allclose(opt_t[i][k], opt_j[i][k], rtol=1e-3, atol=1e-7), (i, k)
+    assert jax_model._n_updates == torch_model._n_updates
+    logs = {m: {k: v for k, v in m.logger.name_to_value.items() if k.startswith("train/")}
+            for m in (jax_model, torch_model)}
+    assert logs[jax_model].keys() == logs[torch_model].keys()
+    for tag, value in logs[torch_model].items():
+        assert logs[jax_model][tag] == pytest.approx(value, rel=1e-3, abs=1e-6), tag
+
+
+def _trained_pair(cfg, steps: int, n_envs: int = 4, **hyper):
+    """A JaxPPO and a BatchedPPO of the same seed and settings after ``steps`` steps each,
+    with the global generator's next draw after each."""
     import torch
 
     from seat_env.agents.training.batched_ppo import BatchedPPO
     from seat_env.agents.training.jax_ppo import JaxPPO
 
     torch.set_num_threads(1)
-    cfg = load_train_config("ppo", overrides=["env.episode_s=2.5"])
-    models = {}
+    models, draws = [], []
     for cls in (JaxPPO, BatchedPPO):
-        models[cls] = _model(cls, cfg, 3)
-        models[cls].learn(64 * 4 * 5)
-    jax_model, torch_model = models[JaxPPO], models[BatchedPPO]
-    for (key, w), v in zip(torch_model.policy.state_dict().items(), jax_model.policy.state_dict().values()):
-        assert torch.allclose(w, v, rtol=1e-4, atol=1e-5), key
-    opt_t, opt_j = (m.policy.optimizer.state_dict()["state"] for m in (torch_model, jax_model))
-    assert opt_t.keys() == opt_j.keys() and float(opt_j[0]["step"]) == float(opt_t[0]["step"]) == 5 * 2 * 6
-    for i in opt_t:
-        for k in ("exp_avg", "exp_avg_sq"):
-            assert torch.allclose(opt_t[i][k], opt_j[i][k], rtol=1e-3, atol=1e-7), (i, k)
-    assert jax_model._n_updates == torch_model._n_updates == 10
-    for tag in ("train/value_loss", "train/policy_gradient_loss", "train/approx_kl", "train/clip_fraction"):
-        assert jax_model.logger.name_to_value[tag] == pytest.approx(torch_model.logger.name_to_value[tag],
-                                                                    rel=1e-3, abs=1e-6), tag
+        vec = make_vec_env(cfg, n_envs, 3)
+        kwargs = dict(cfg["hyper"], n_steps=64, batch_size=48, n_epochs=2, sde_sample_freq=8)
+        kwargs.update(hyper)
+        policy_kwargs = dict(cfg["policy_kwargs"], **kwargs.pop("policy_kwargs", {}))
+        model = cls("MlpPolicy", vec, seed=3, device="cpu", verbose=0, policy_kwargs=policy_kwargs, **kwargs)
+        model.learn(steps)
+        models.append(model)
+        draws.append(np.random.random())
+    assert draws[0] == draws[1], "SB3's minibatch draws left NumPy's generator elsewhere"
+    return models
+
+
+def test_jax_ppo_trains_the_batched_policy_up_to_rounding():
+    """The same rollouts and minibatches (a last one shorter than the others included), an
+    entropy term: after five updates the weights and Adam's moments and step count, which
+    the torch optimiser holds for ``save`` and ``--resume``, are the batched trainer's within
+    float rounding, and every logged ``train/*`` record agrees."""
+    pytest.importorskip("jax")
+    cfg = load_train_config("ppo", overrides=["env.episode_s=2.5"])
+    jax_model, torch_model = _trained_pair(cfg, 64 * 4 * 5, ent_coef=0.01)
+    _same_training(jax_model, torch_model)
+    assert float(jax_model.policy.optimizer.state_dict()["state"][0]["step"]) == 5 * 2 * 6
+    assert jax_model._n_updates == 10 and jax_model.logger.name_to_value["train/entropy_loss"] != 0.0
 
 
 def test_jax_update_stops_at_the_kl_limit_as_sb3_does():
     """A minibatch whose approximate KL is over 1.5 ``target_kl`` is counted and stops
-    the update without its step: the same steps and epochs as the batched trainer's,
-    fewer than all."""
+    the update without its step, and the later epochs draw no permutation: the same
+    weights, steps, epochs, logs and generator as the batched trainer's, fewer steps than
+    all."""
     pytest.importorskip("jax")
-    import torch
-
-    from seat_env.agents.training.batched_ppo import BatchedPPO
-    from seat_env.agents.training.jax_ppo import JaxPPO
-
-    torch.set_num_threads(1)
     cfg = load_train_config("ppo", overrides=["env.episode_s=2.5"])
-    cfg["hyper"]["target_kl"] = 1e-4  # far above float32's noise in the KL of a policy against itself (~1e-8)
-    steps = {}
-    for cls in (JaxPPO, BatchedPPO):
-        model = _model(cls, cfg, 3)
-        model.learn(64 * 4 * 2)
-        steps[cls] = (float(model.policy.optimizer.state_dict()["state"][0]["step"]), model._n_updates)
-    assert steps[JaxPPO] == steps[BatchedPPO], steps
-    assert steps[JaxPPO][0] < 2 * 2 * 6 and steps[JaxPPO][1] < 2 * 2, steps  # it did stop: 2 updates x 2 epochs x 6
+    # far above float32's noise in the KL of a policy against itself (~1e-8)
+    jax_model, torch_model = _trained_pair(cfg, 64 * 4 * 3, target_kl=1e-4)
+    _same_training(jax_model, torch_model)
+    steps = float(jax_model.policy.optimizer.state_dict()["state"][0]["step"])
+    assert steps < 3 * 2 * 6 and jax_model._n_updates < 3 * 2, steps  # it did stop: 3 updates x 2 epochs x 6
+
+
+@pytest.mark.parametrize("case", ["gaussian-relu-vf-clip", "gsde-one-env"])
+def test_jax_ppo_matches_the_batched_trainer_on_other_settings(case):
+    """The branches ppo.yaml does not take: a state-independent Gaussian with ReLU layers,
+    a clipped value loss, no advantage normalisation and a schedule of the learning rate
+    over a rollout whose last minibatch is one sample; gSDE on one sub-env (SB3 samples from
+    its single exploration matrix) with a minibatch larger than the rollout."""
+    pytest.importorskip("jax")
+    from torch import nn
+
+    cfg = load_train_config("ppo", overrides=["env.episode_s=2.5"])
+    if case == "gaussian-relu-vf-clip":
+        pair = _trained_pair(cfg, 32 * 2 * 2, n_envs=2, n_steps=32, batch_size=21, use_sde=False, clip_range_vf=0.2,
+                             normalize_advantage=False, learning_rate=lambda rest: 1e-3 * rest,
+                             policy_kwargs={"activation_fn": nn.ReLU})
+    else:
+        pair = _trained_pair(cfg, 32 * 1 * 2, n_envs=1, n_steps=32, batch_size=100)
+    _same_training(*pair)
 
 
 def test_jax_trainer_refuses_a_policy_it_does_not_compute_and_a_missing_jax(monkeypatch):

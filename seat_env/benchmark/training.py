@@ -248,7 +248,7 @@ def run_training_benchmark(trainers: Sequence[str] = DEFAULT_TRAINERS, max_steps
         raise InputError(f"unknown trainer {unknown[0]!r} (use {', '.join(TRAINERS)})")
     if max_steps <= 0 or eval_every <= 0:
         raise InputError("--total-timesteps and --eval-every must be positive")
-    if any(TRAINERS[t][1][-1] == "trainer=jax" for t in trainers):
+    if any("trainer=jax" in TRAINERS[t][1] for t in trainers):
         from ..agents.training.jax_trainer import check_jax
 
         check_jax()

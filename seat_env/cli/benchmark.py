@@ -170,8 +170,11 @@ BENCHMARKS = {"paper": paper, "controllers": controllers, "robustness": robustne
 def check_options(a: argparse.Namespace) -> None:
     """Refuse, in one line, an option that ``a.which`` does not read (it would be ignored)."""
     everything = {dest for takes in TAKES.values() for dest in takes}
-    given = [f"--{dest.replace('_', '-')}" for dest in sorted(everything - set(TAKES[a.which]))
-             if getattr(a, dest, None) not in (None, False, DEFAULTS.get(dest))]
+    def given_option(dest: str) -> bool:
+        value = getattr(a, dest, None)
+        return value is not None and value is not False and value != DEFAULTS.get(dest)
+
+    given = [f"--{dest.replace('_', '-')}" for dest in sorted(everything - set(TAKES[a.which])) if given_option(dest)]
     if given:
         why = WHY_NOT.get(a.which) or "its options: " + ", ".join(f"--{d.replace('_', '-')}" for d in TAKES[a.which])
         raise InputError(f"benchmark {a.which} takes no {', '.join(given)} ({why})")

@@ -93,6 +93,11 @@ class BatchedPPO(PPO):
         self._low = self.action_space.low.astype(np.float32)
         self._high = self.action_space.high.astype(np.float32)
 
+    def _excluded_save_params(self) -> list[str]:
+        """SB3's, and the rollout tensors and action bounds, which ``_setup_model`` rebuilds
+        (SB3 would otherwise serialise them into the zip's ``data``)."""
+        return [*super()._excluded_save_params(), "rollout", "_low", "_high"]
+
     def learn(self, *args, **kwargs):
         # torch.distributions checks every Normal's arguments unless told not to (the values are the same);
         # torch's default, checks on unless Python runs with -O, is restored afterwards

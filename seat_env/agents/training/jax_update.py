@@ -10,7 +10,7 @@ autograd or optimiser call per gradient step. Its arithmetic is SB3's
   ``MlpExtractor``), a linear action head and value head, and SB3's Gaussian
   (state-independent ``log_std``) or gSDE distribution (``full_std``, no
   ``expln``, features not learnt: the noise variance is
-  ``(latent_pi**2) @ exp(log_std)**2 + 1e-6`` with ``latent_pi`` held constant);
+  ``(latent_pi**2) @ exp(log_std)**2 + epsilon`` with ``latent_pi`` held constant);
 - the loss: per-minibatch advantage normalisation, the clipped surrogate, the
   (optionally clipped) value loss, the entropy term;
 - ``clip_grad_norm_`` over all parameters, then torch's ``Adam`` (bias-corrected
@@ -35,7 +35,6 @@ import jax
 import jax.numpy as jnp
 
 LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
-SDE_EPSILON = 1e-6  # SB3's StateDependentNoiseDistribution.epsilon
 
 
 @dataclass(frozen=True)
@@ -49,6 +48,7 @@ class PolicyLayout:
     log_std: int
     activation: str                          # "tanh" or "relu"
     sde: bool                                # gSDE (True) or a state-independent Gaussian
+    sde_epsilon: float = 1e-6                # gSDE's variance floor (SB3's StateDependentNoiseDistribution.epsilon)
 
 
 @dataclass(frozen=True)
@@ -88,7 +88,7 @@ def evaluate_actions(params, layout: PolicyLayout, obs, actions):
     log_std = params[layout.log_std]
     if layout.sde:
         variance = jax.lax.stop_gradient(latent_pi) ** 2 @ jnp.exp(log_std) ** 2
-        log_sigma = 0.5 * jnp.log(variance + SDE_EPSILON)
+        log_sigma = 0.5 * jnp.log(variance + layout.sde_epsilon)
     else:
         log_sigma = jnp.broadcast_to(log_std, mean.shape)
     z = (actions - mean) * jnp.exp(-log_sigma)
@@ -124,8 +124,10 @@ def _adam(params, grads, m, v, step, lr, s: UpdateSettings):
     total = jnp.sqrt(sum(jnp.sum(g * g) for g in grads))
     scale = jnp.minimum(s.max_grad_norm / (total + 1e-6), 1.0)
     step = step + 1.0
-    step_size = lr / (1.0 - s.beta1 ** step)
-    root_correction = jnp.sqrt(1.0 - s.beta2 ** step)
+    # 1 - beta**t as -expm1(t log beta): torch computes it in double, and in float32 the plain form
+    # is off by ~1e-5 relative for the first thousand steps
+    step_size = lr / -jnp.expm1(step * math.log(s.beta1))
+    root_correction = jnp.sqrt(-jnp.expm1(step * math.log(s.beta2)))
     new_p, new_m, new_v = [], [], []
     for p, g, mi, vi in zip(params, grads, m, v):
         g = g * scale
@@ -138,17 +140,22 @@ def _adam(params, grads, m, v, step, lr, s: UpdateSettings):
 
 
 def start_cpu_backend_on_one_thread() -> None:
-    """Start JAX's CPU backend with a one-thread compute pool, unless it runs already.
+    """Start JAX's CPU backend with a one-thread compute pool (Linux).
 
     XLA sizes the pool from the process's CPU affinity at the backend's start (the
     way JAX's maintainers give to limit it, jax-ml/jax#1539); on two threads this
     update's small matrix products cost more CPU and more wall time than on one
     (docs/training-speed.md). The affinity is narrowed for the start only and then
-    given back to the calling thread and to every thread the start created."""
-    if not hasattr(os, "sched_setaffinity"):
+    given back to the calling thread and to every thread the start created. Where
+    the backend was started before (JAX used earlier in the process), or on a system
+    without per-thread affinities (macOS, Windows), the pool stays XLA's default:
+    the results are the same, only slower."""
+    try:
+        mask = os.sched_getaffinity(0)
+        before = set(os.listdir("/proc/self/task"))
+    except (AttributeError, OSError):  # no sched_getaffinity, or no /proc
+        jax.devices("cpu")
         return
-    mask = os.sched_getaffinity(0)
-    before = set(os.listdir("/proc/self/task"))
     os.sched_setaffinity(0, {min(mask)})
     try:
         jax.devices("cpu")
@@ -181,7 +188,8 @@ def make_update(layout: PolicyLayout, s: UpdateSettings) -> Callable:
     clip_range_vf) -> (params, m, v, step, sums, count, last_kl_mean, last_loss,
     epochs_run)``; ``data``: the flattened rollout (``obs``, ``actions``,
     ``values``, ``log_probs``, ``advantages``, ``returns``), ``perms``: one
-    permutation of the samples per epoch, shape ``(n_epochs, n_samples)``."""
+    permutation of the samples per epoch, shape ``(n_epochs, n_samples)``. Starts JAX's
+    CPU backend if it has not started (:func:`start_cpu_backend_on_one_thread`)."""
     start_cpu_backend_on_one_thread()
     grad_fn = jax.value_and_grad(_loss, has_aux=True)
     n_full, rest = divmod(s.n_samples, s.batch_size)
@@ -191,7 +199,7 @@ def make_update(layout: PolicyLayout, s: UpdateSettings) -> Callable:
         mb = {k: x[idx] for k, x in data.items()}
         (loss, stats), grads = grad_fn(c.params, layout, s, mb, clip_range, clip_range_vf)
         on = c.active.astype(jnp.float32)
-        stepping = c.active if kl_limit is None else c.active & (stats[4] <= kl_limit)
+        stepping = c.active if kl_limit is None else c.active & ~(stats[4] > kl_limit)  # a NaN KL steps, as in SB3
         params, m, v, step = _adam(c.params, grads, c.m, c.v, c.step, lr, s)
 
         def keep(new, old):
