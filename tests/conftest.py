@@ -277,20 +277,9 @@ BUILT_ONCE = {("test_export", "exported"), ("test_diagnosis_export", "exported")
               ("test_schemas", "diagnosis_outputs"), ("test_schemas", "benchmark_diagnosis_doc")}
 
 
-#: The longest xdist group (the Ray sweeps, about a minute and a half on one worker): run first,
-#: so that the other worker's tests fill the time beside it instead of waiting at the end.
-FIRST_GROUP = "ray"
-
-
 def pytest_collection_modifyitems(config, items):
     for item in (i for i in items if i.get_closest_marker("xdist_group") is None):
         module = getattr(item.module, "__name__", "").rpartition(".")[2]
         for fixture in item.fixturenames:
             if (module, fixture) in BUILT_ONCE:
                 item.add_marker(pytest.mark.xdist_group(f"{module}.{fixture}"))
-
-    def first(item) -> bool:
-        mark = item.get_closest_marker("xdist_group")
-        return mark is not None and mark.args[:1] == (FIRST_GROUP,)
-
-    items.sort(key=lambda item: not first(item))  # stable: the order within each part is kept
