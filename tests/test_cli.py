@@ -175,6 +175,8 @@ def test_bench_is_the_old_spelling_of_benchmark_with_a_warning(tmp_path, capsys)
     assert err[0].startswith("seat-env: warning: 'seat-env bench accuracy' is deprecated")
     assert "use 'seat-env benchmark accuracy'" in err[0]
     assert err[1].startswith("seat-env: error:") and "--json names a folder" in err[1]
+    res = run_main(capsys, "bench", "speed", "--json", str(tmp_path))  # its defaults pass benchmark's option check
+    assert res.returncode == 2 and "--json names a folder" in res.stderr, res.stderr
 
 
 def test_console_script(tmp_path):

@@ -18,7 +18,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                                           "next release).")
     p.add_argument("which", choices=("speed", "accuracy"))
     p.add_argument("--quick", action="store_true", help="(speed) shorter timing windows")
-    o.add_duration(p, "(accuracy) seconds per run (default 30)", default=benchmark.ACCURACY_DURATION_S)
+    o.add_duration(p, "(accuracy) seconds per run (default 30)")
     o.add_json(p)
     o.add_quiet(p, "(accuracy) no progress output")
     p.set_defaults(func=run, memory_hint=benchmark.HINT)
