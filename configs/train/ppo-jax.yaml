@@ -34,7 +34,7 @@ hyper:
   use_sde: true                    # state-dependent, time-correlated exploration (gSDE)
   sde_sample_freq: 32
 eval:                              # periodic physical evaluation, logged to TensorBoard
-  every_steps: 500000               # every 8-10 s of training here; each evaluation costs about 0.6 s
+  every_steps: 500000               # less often than ppo.yaml: at this speed, every 100k would be a large share of a run
   loads: [55.0, 90.0]
   rms: [1.02, 1.36, 1.91]
   duration_s: 30.0
