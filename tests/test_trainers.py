@@ -114,6 +114,7 @@ def test_jax_ppo_trains_the_batched_policy_up_to_rounding():
     assert jax_model._n_updates == 10 and jax_model.logger.name_to_value["train/entropy_loss"] != 0.0
 
 
+@pytest.mark.slow  # make test-slow: the branches ppo.yaml does not take, beside the default suite's equality test
 def test_jax_update_stops_at_the_kl_limit_as_sb3_does():
     """A minibatch whose approximate KL is over 1.5 ``target_kl`` is counted and stops
     the update without its step, and the later epochs draw no permutation: the same
@@ -128,6 +129,7 @@ def test_jax_update_stops_at_the_kl_limit_as_sb3_does():
     assert steps < 3 * 2 * 6 and jax_model._n_updates < 3 * 2, steps  # it did stop: 3 updates x 2 epochs x 6
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["gaussian-relu-vf-clip", "gsde-one-env"])
 def test_jax_ppo_matches_the_batched_trainer_on_other_settings(case):
     """The branches ppo.yaml does not take: a state-independent Gaussian with ReLU layers,

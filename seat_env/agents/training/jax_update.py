@@ -198,9 +198,14 @@ def make_update(layout: PolicyLayout, s: UpdateSettings) -> Callable:
     def minibatch_step(c: _Carry, idx, data, lr, clip_range, clip_range_vf) -> _Carry:
         mb = {k: x[idx] for k, x in data.items()}
         (loss, stats), grads = grad_fn(c.params, layout, s, mb, clip_range, clip_range_vf)
-        on = c.active.astype(jnp.float32)
-        stepping = c.active if kl_limit is None else c.active & ~(stats[4] > kl_limit)  # a NaN KL steps, as in SB3
         params, m, v, step = _adam(c.params, grads, c.m, c.v, c.step, lr, s)
+        if kl_limit is None:  # every minibatch runs and steps
+            return c._replace(params=params, m=m, v=v, step=step, sums=c.sums + stats, count=c.count + 1.0,
+                              kl_sum=c.kl_sum + stats[4], kl_count=c.kl_count + 1.0, last_loss=loss)
+        # with target_kl: the minibatch over the limit is counted and not stepped, and those after it count
+        # for nothing; a NaN KL steps, as in SB3 (NaN > limit is false)
+        on = c.active.astype(jnp.float32)
+        stepping = c.active & ~(stats[4] > kl_limit)
 
         def keep(new, old):
             return [jnp.where(stepping, a, b) for a, b in zip(new, old)]
