@@ -23,14 +23,19 @@ LEARN = ["env.load_kg=55.0", "env.rms_ms2=1.36", "env.episode_s=5.0", "eval.ever
 LEARN_STEPS = 49_152
 
 
-def _model(cls, cfg, seed, n_envs=4):
+def _model(cls, cfg, seed, n_envs=4, init_action: float | None = -1.0, **hyper):
+    """A small PPO model of ``cls`` on ``cfg``'s env; ``hyper`` over the small settings
+    (``policy_kwargs`` merged into the config's); ``init_action``: the action head's bias."""
     import torch
 
     vec = make_vec_env(cfg, n_envs, seed)
-    model = cls("MlpPolicy", vec, seed=seed, device="cpu", verbose=0, policy_kwargs=cfg["policy_kwargs"],
-                **dict(cfg["hyper"], n_steps=64, batch_size=48, n_epochs=2, sde_sample_freq=8))
-    with torch.no_grad():
-        model.policy.action_net.bias.fill_(-1.0)
+    kwargs = dict(cfg["hyper"], n_steps=64, batch_size=48, n_epochs=2, sde_sample_freq=8)
+    kwargs.update(hyper)
+    policy_kwargs = dict(cfg["policy_kwargs"], **kwargs.pop("policy_kwargs", {}))
+    model = cls("MlpPolicy", vec, seed=seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs, **kwargs)
+    if init_action is not None:
+        with torch.no_grad():
+            model.policy.action_net.bias.fill_(init_action)
     return model
 
 
@@ -89,11 +94,7 @@ def _trained_pair(cfg, steps: int, n_envs: int = 4, **hyper):
     torch.set_num_threads(1)
     models, draws = [], []
     for cls in (JaxPPO, BatchedPPO):
-        vec = make_vec_env(cfg, n_envs, 3)
-        kwargs = dict(cfg["hyper"], n_steps=64, batch_size=48, n_epochs=2, sde_sample_freq=8)
-        kwargs.update(hyper)
-        policy_kwargs = dict(cfg["policy_kwargs"], **kwargs.pop("policy_kwargs", {}))
-        model = cls("MlpPolicy", vec, seed=3, device="cpu", verbose=0, policy_kwargs=policy_kwargs, **kwargs)
+        model = _model(cls, cfg, 3, n_envs=n_envs, init_action=None, **hyper)
         model.learn(steps)
         models.append(model)
         draws.append(np.random.random())
