@@ -77,9 +77,9 @@ DEFAULT_TRAINERS = ("sb3", "batched", "fast")
 
 def default_trainers() -> tuple[str, ...]:
     """:data:`DEFAULT_TRAINERS`, and the ``jax`` row where the ``jax`` extra is installed."""
-    import importlib.util
+    from ..agents.training.jax_trainer import jax_installed
 
-    return DEFAULT_TRAINERS + (("jax",) if importlib.util.find_spec("jax") is not None else ())
+    return DEFAULT_TRAINERS + (("jax",) if jax_installed() else ())
 
 
 class FrontClock(BaseCallback):

@@ -5,9 +5,16 @@ policy zips are the SB3 trainer's. PPO only; needs the ``jax`` extra."""
 
 from __future__ import annotations
 
+import importlib.util
+
 from seat_env.errors import InputError
 
 from .sb3_trainer import SB3Trainer
+
+
+def jax_installed() -> bool:
+    """Whether the ``jax`` extra is installed (without importing JAX)."""
+    return importlib.util.find_spec("jax") is not None
 
 
 def check_jax() -> None:
